@@ -1,0 +1,21 @@
+"""motionprior: Bayesian reconstruction of 3D human motion from single-camera video.
+
+After Howe, Leventon & Freeman, "Bayesian Reconstruction of 3D Human Motion from Single-Camera
+Video" (NIPS 1999): a Gaussian-mixture prior over short snippets of motion capture.
+"""
+
+from .errors import CheckpointError, MotionFormatError, MotionPriorError, RigError
+from .io import load_motion
+from .motion import DEFAULT_FPS, Motion
+from .prior import PriorConfig, SnippetPrior
+from .skeleton import BONES, JOINT_NAMES, LR_SWAP, PARENTS, RIGID_BONES
+from .snippets import SnippetLayout, make_snippets, mirror_snippets, snippets_from_motions
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BONES", "CheckpointError", "DEFAULT_FPS", "JOINT_NAMES", "LR_SWAP", "Motion",
+    "MotionFormatError", "MotionPriorError", "PARENTS", "PriorConfig", "RIGID_BONES",
+    "RigError", "SnippetLayout", "SnippetPrior", "load_motion", "make_snippets",
+    "mirror_snippets", "snippets_from_motions",
+]
