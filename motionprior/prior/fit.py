@@ -26,6 +26,7 @@ class FitReport:
         kmeans_iterations: Lloyd iterations of that restart.
         em_log_likelihood: mean training log-likelihood per snippet after k-means/SVD and after
             each EM iteration (nats).
+        em_val_log_likelihood: the same on the held-out snippets passed as ``x_val``.
         seconds: wall time per stage.
     """
 
@@ -34,6 +35,7 @@ class FitReport:
     inertia: float
     kmeans_iterations: int
     em_log_likelihood: list[float] = field(default_factory=list)
+    em_val_log_likelihood: list[float] = field(default_factory=list)
     seconds: dict[str, float] = field(default_factory=dict)
 
 
@@ -92,14 +94,15 @@ def _params_from_labels(x, labels, K, rank, var_floor):
                 log_weights=log_weights, counts=counts.double()), svals
 
 
-def fit_mixture(x: torch.Tensor, config, progress: Progress | None = None):
+def fit_mixture(x: torch.Tensor, config, progress: Progress | None = None,
+                x_val: torch.Tensor | None = None):
     """Fit the mixture's statistics to ``x`` ``(N, D)``; returns ``(params, FitReport)``.
 
     The paper's recipe: k-means into ``K`` clusters, then per cluster a truncated SVD of the
     centred members (``Lambda_j = U S^2 U^T / n_j``) and ``pi_j = n_j / N``. With
     ``config.em_iters > 0``, exact EM for the mixture of probabilistic PCAs follows (Tipping &
     Bishop 1999), starting from that solution; responsibilities under ``config.em_prune`` are
-    dropped in the M-step.
+    dropped in the M-step. ``x_val`` ``(M, D)``, when given, is scored after every EM iteration.
     """
     x = torch.as_tensor(x)
     if x.dim() != 2 or not x.is_floating_point():
@@ -132,10 +135,14 @@ def fit_mixture(x: torch.Tensor, config, progress: Progress | None = None):
                 progress("em", it, config.em_iters)
             joint = work.joint_log_prob(x.to(torch.float64))
             report.em_log_likelihood.append(float(torch.logsumexp(joint, 1).mean()))
+            if x_val is not None and len(x_val):
+                report.em_val_log_likelihood.append(work.score(x_val.to(torch.float64)))
             resp = torch.softmax(joint, 1)
             params = _m_step(x, resp, rank, config.var_floor, config.em_prune)
             work.set_parameters(**params)
-        report.em_log_likelihood.append(float(work.log_prob(x.to(torch.float64)).mean()))
+        report.em_log_likelihood.append(work.score(x.to(torch.float64)))
+        if x_val is not None and len(x_val):
+            report.em_val_log_likelihood.append(work.score(x_val.to(torch.float64)))
         report_seconds["em"] = time.perf_counter() - t0
     return params, report
 

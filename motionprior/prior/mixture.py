@@ -124,16 +124,19 @@ class SnippetPrior(nn.Module):
         return self.log_weights.exp()
 
     # ----------------------------------------------------------------- fitting
-    def fit(self, x: torch.Tensor, *, progress=None) -> "SnippetPrior":
+    def fit(self, x: torch.Tensor, *, progress=None, x_val: torch.Tensor | None = None) -> "SnippetPrior":
         """Fit by k-means, then a truncated SVD per cluster (and optional EM); returns ``self``.
 
         Args:
             x: ``(N, D)`` training snippets, metres.
             progress: optional callable ``progress(stage: str, step: int, total: int)``.
+            x_val: optional ``(M, D)`` held-out snippets scored after every EM iteration.
         """
         from .fit import fit_mixture
 
-        params, report = fit_mixture(x, self.config, progress=progress)
+        if x.dim() != 2 or x.shape[1] != self.dim:
+            raise MotionPriorError(f"fit expects snippets (N, {self.dim}); got shape {tuple(x.shape)}")
+        params, report = fit_mixture(x, self.config, progress=progress, x_val=x_val)
         self.set_parameters(**params)
         self.fit_report_ = report
         return self

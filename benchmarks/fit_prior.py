@@ -1,0 +1,94 @@
+"""Fit time and held-out log-likelihood of SnippetPrior against scikit-learn GaussianMixture.
+
+    MOTIONPRIOR_DATA=../shared python benchmarks/fit_prior.py [--components 8 32 64] [--subset 5000]
+
+Trains on CMU snippets (all of $MOTIONPRIOR_DATA/mocap/cmu at 30 fps, stride 1, mirrored), holds
+out subjects 7 and 131, and prints one table. scikit-learn's full-covariance mixture is too slow
+for all snippets in 660 dimensions, so every method is also run on the same random subset of the
+training snippets; its size is printed. scikit-learn gets ``reg_covar`` equal to our variance
+floor, so both have the same smallest variance.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from motionprior.datasets import load_folder, split_by_subject
+from motionprior.prior import PriorConfig, SnippetPrior
+from motionprior.snippets import SnippetLayout, snippets_from_motions
+
+
+def _ours(x_train, x_val, K, rank, floor, em_iters=0):
+    cfg = PriorConfig(num_components=K, rank=rank, var_floor=floor, em_iters=em_iters)
+    t0 = time.perf_counter()
+    prior = SnippetPrior(cfg, SnippetLayout()).fit(x_train)
+    sec = time.perf_counter() - t0
+    return sec, prior.score(x_val) / x_val.shape[1]
+
+
+def _sklearn(x_train, x_val, K, cov, floor, max_iter, seed):
+    from sklearn.mixture import GaussianMixture
+
+    gm = GaussianMixture(K, covariance_type=cov, reg_covar=floor, max_iter=max_iter, random_state=seed,
+                         init_params="k-means++")
+    t0 = time.perf_counter()
+    gm.fit(x_train.double().numpy())
+    sec = time.perf_counter() - t0
+    return sec, float(gm.score(x_val.double().numpy())) / x_val.shape[1], gm.n_iter_
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--components", type=int, nargs="+", default=[8, 32, 64])
+    ap.add_argument("--subset", type=int, default=5000, help="training snippets for the subset rows")
+    ap.add_argument("--rank", type=int, default=50)
+    ap.add_argument("--var-floor", type=float, default=1e-4)
+    ap.add_argument("--sklearn-max-iter", type=int, default=100)
+    ap.add_argument("--em-iters", type=int, default=5, help="EM iterations of the 'ours+EM' rows")
+    ap.add_argument("--skip-full-sklearn", action="store_true")
+    args = ap.parse_args()
+    root = os.environ.get("MOTIONPRIOR_DATA")
+    if not root:
+        raise SystemExit("set MOTIONPRIOR_DATA (e.g. MOTIONPRIOR_DATA=../shared)")
+    torch.set_num_threads(os.cpu_count() or 1)
+    t0 = time.perf_counter()
+    motions = load_folder(Path(root) / "mocap/cmu", exclude=["daz/standard.bvh"], progress=False)
+    split = split_by_subject(motions, ["7", "131"])
+    x_train = snippets_from_motions(split.train, 11, 1, mirror=True)
+    x_val = snippets_from_motions(split.val, 11, 1, mirror=False)
+    g = torch.Generator().manual_seed(0)
+    sub = x_train[torch.randperm(x_train.shape[0], generator=g)[: args.subset]]
+    print(f"data: {split.summary()}; loaded in {time.perf_counter() - t0:.1f} s")
+    print(f"snippets: {x_train.shape[0]} train (mirrored), {x_val.shape[0]} held out, D={x_train.shape[1]}; "
+          f"subset: {sub.shape[0]} random training snippets\n")
+    header = f"{'method':<34}{'K':>4}{'train N':>9}{'fit s':>9}{'held-out LL/dim':>17}{'speed-up':>10}"
+    print(header)
+    print("-" * len(header))
+    for K in args.components:
+        rows = []
+        s_full, ll_full = _ours(x_train, x_val, K, args.rank, args.var_floor)
+        rows.append(("SnippetPrior k-means+SVD (all)", x_train.shape[0], s_full, ll_full, None))
+        s_em, ll_em = _ours(x_train, x_val, K, args.rank, args.var_floor, args.em_iters)
+        rows.append((f"SnippetPrior + {args.em_iters} EM iters (all)", x_train.shape[0], s_em, ll_em, None))
+        s_sub, ll_sub = _ours(sub, x_val, K, args.rank, args.var_floor)
+        rows.append(("SnippetPrior k-means+SVD (subset)", sub.shape[0], s_sub, ll_sub, None))
+        if not args.skip_full_sklearn:
+            s, ll, it = _sklearn(sub, x_val, K, "full", args.var_floor, args.sklearn_max_iter, 0)
+            rows.append((f"sklearn full ({it} it, subset)", sub.shape[0], s, ll, s / s_sub))
+        s, ll, it = _sklearn(sub, x_val, K, "diag", args.var_floor, args.sklearn_max_iter, 0)
+        rows.append((f"sklearn diag ({it} it, subset)", sub.shape[0], s, ll, s / s_sub))
+        for name, n, sec, ll, speed in rows:
+            sp = f"{speed:.1f}x" if speed is not None else ""
+            print(f"{name:<34}{K:>4}{n:>9}{sec:>9.2f}{ll:>17.3f}{sp:>10}", flush=True)
+        print()
+    print("speed-up = sklearn fit seconds / SnippetPrior fit seconds on the same subset")
+
+
+if __name__ == "__main__":
+    main()

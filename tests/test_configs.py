@@ -1,0 +1,45 @@
+"""Every Hydra config composes and resolves."""
+
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+GROUPS = {g.name: sorted(p.stem for p in g.glob("*.yaml")) for g in CONFIGS.iterdir() if g.is_dir()}
+PRIMARY = sorted(p.stem for p in CONFIGS.glob("*.yaml"))
+
+
+def test_groups_exist():
+    assert {"data", "prior", "logger"} <= set(GROUPS)
+    assert "fit_prior" in PRIMARY
+
+
+@pytest.mark.parametrize("primary", PRIMARY)
+@pytest.mark.parametrize("group,option", [(g, o) for g, opts in GROUPS.items() for o in opts])
+def test_every_config_composes(primary, group, option, monkeypatch, tmp_path):
+    monkeypatch.setenv("MOTIONPRIOR_DATA", str(tmp_path))
+    with initialize_config_dir(config_dir=str(CONFIGS), version_base="1.3"):
+        base = compose(config_name=primary)
+        if group not in base:
+            pytest.skip(f"{primary} does not use the {group}/ group")
+        overrides = [f"{group}={option}", f"checkpoint={tmp_path}/p.pt", f"logger.log_dir={tmp_path}/tb"]
+        if group == "data" and option == "folder":
+            overrides.append(f"data.options.root={tmp_path}")
+        if group == "logger" and option == "none":
+            overrides.remove(f"logger.log_dir={tmp_path}/tb")
+        cfg = compose(config_name=primary, overrides=overrides)
+        resolved = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
+    assert resolved[group] is not None
+    if group == "data":
+        assert resolved["data"]["kind"] in ("synthetic", "folder")
+        if option == "cmu":
+            assert resolved["data"]["options"]["root"] == f"{tmp_path}/mocap/cmu"
+    if group == "prior":
+        from motionprior.prior import PriorConfig
+
+        p = dict(resolved["prior"])
+        snippets = p.pop("snippets")
+        PriorConfig(**p)
+        assert snippets["length"] >= 1
