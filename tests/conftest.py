@@ -15,6 +15,6 @@ def data_root() -> Path:
     return path
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def shared_data() -> Path:
     return data_root()

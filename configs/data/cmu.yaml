@@ -3,7 +3,8 @@ kind: folder
 options:
   root: ${oc.env:MOTIONPRIOR_DATA}/mocap/cmu
   include: []               # subfolders of root; empty = all of it
-  exclude: [daz/standard.bvh]   # a 3-frame reference skeleton, not a take
+  # standard.bvh: a 3-frame reference skeleton; 01_01.bvh: the same take as 01_01.amc
+  exclude: [daz/standard.bvh, original/fairmotion/01_01.bvh]
   rig: null                 # null = detect each file's rig from its joint names
   fps: ${fps}
   on_error: warn            # warn = skip a bad file with a warning; raise = stop

@@ -62,21 +62,29 @@ def subject_of(path: Path) -> str:
 
 
 def reference_pose_frames(joints: np.ndarray) -> int:
-    """How many leading frames are a reference (T-) pose that the take then jumps away from.
+    """How many leading frames are a reference (T-) pose and the blend out of it.
 
     Args:
         joints: ``(T, J, 3)`` metres.
 
-    A leading frame counts when the pose jumps by over 10 cm and over 10× the median frame step
-    to the next frame, which a real motion never does at mocap frame rates.
+    The first frame counts when the pose jumps by over 10 cm and over 10x the median frame step
+    to the next one, which real motion never does at mocap rates. Some exporters then blend
+    into the take over a few frames (DAZ: about 4); those count while the step stays above the
+    take's own 99th-percentile step (and 3 cm).
     """
     if joints.shape[0] < 3:
         return 0
     step = np.linalg.norm(np.diff(joints, axis=0), axis=-1).max(axis=-1)  # (T-1,)
-    typical = float(np.median(step[1:])) if step.shape[0] > 1 else 0.0
-    if step[0] > max(0.10, 10.0 * typical):
-        return 1
-    return 0
+    typical = float(np.median(step))
+    if step[0] <= max(0.10, 10.0 * typical):
+        return 0
+    n = 1
+    limit = min(len(step) - 1, 30)  # a blend-in longer than 30 frames is motion, not a blend
+    rest = step[limit:] if len(step) > 2 * limit else step[1:]
+    fast = max(0.03, float(np.percentile(rest, 99)))
+    while n < limit and step[n] > fast:
+        n += 1
+    return n
 
 
 def _read_tracks(path: Path) -> JointTracks:
@@ -176,6 +184,10 @@ def _load_file(path, rig, fps, source_fps, drop_reference, overrides) -> Motion:
     if rig is None and ov is not None and ov.rig is not None:
         rig = ov.rig
     rig_map = load_rig(rig) if rig is not None else detect_rig(tracks.names, str(path))
+    if path.suffix.lower() == ".c3d":
+        from .c3d import check_missing
+
+        check_missing(tracks, rig_map.required_names)
     joints = apply_rig(tracks, rig_map)
     native = source_fps or (ov.fps if ov is not None and ov.fps else None) or rig_map.fps or tracks.fps
     if drop_reference is True:
