@@ -6,7 +6,8 @@ Trains on CMU snippets (all of $MOTIONPRIOR_DATA/mocap/cmu at 30 fps, stride 1, 
 out subjects 7 and 131, and prints one table. scikit-learn's full-covariance mixture is too slow
 for all snippets in 660 dimensions, so every method is also run on the same random subset of the
 training snippets; its size is printed. scikit-learn gets ``reg_covar`` equal to our variance
-floor, so both have the same smallest variance.
+floor (1e-6 m^2, which is also scikit-learn's default), so both have the same smallest variance.
+"isotropic" rows are the paper's model exactly (no whitening; see motionprior/prior/mixture.py).
 """
 
 from __future__ import annotations
@@ -24,8 +25,8 @@ from motionprior.prior import PriorConfig, SnippetPrior
 from motionprior.snippets import SnippetLayout, snippets_from_motions
 
 
-def _ours(x_train, x_val, K, rank, floor, em_iters=0):
-    cfg = PriorConfig(num_components=K, rank=rank, var_floor=floor, em_iters=em_iters)
+def _ours(x_train, x_val, K, rank, floor, em_iters=0, whiten=True):
+    cfg = PriorConfig(num_components=K, rank=rank, var_floor=floor, em_iters=em_iters, whiten=whiten)
     t0 = time.perf_counter()
     prior = SnippetPrior(cfg, SnippetLayout()).fit(x_train)
     sec = time.perf_counter() - t0
@@ -48,7 +49,7 @@ def main() -> None:
     ap.add_argument("--components", type=int, nargs="+", default=[8, 32, 64])
     ap.add_argument("--subset", type=int, default=5000, help="training snippets for the subset rows")
     ap.add_argument("--rank", type=int, default=50)
-    ap.add_argument("--var-floor", type=float, default=1e-4)
+    ap.add_argument("--var-floor", type=float, default=1e-6)
     ap.add_argument("--sklearn-max-iter", type=int, default=100)
     ap.add_argument("--em-iters", type=int, default=5, help="EM iterations of the 'ours+EM' rows")
     ap.add_argument("--skip-full-sklearn", action="store_true")
@@ -67,7 +68,7 @@ def main() -> None:
     print(f"data: {split.summary()}; loaded in {time.perf_counter() - t0:.1f} s")
     print(f"snippets: {x_train.shape[0]} train (mirrored), {x_val.shape[0]} held out, D={x_train.shape[1]}; "
           f"subset: {sub.shape[0]} random training snippets\n")
-    header = f"{'method':<34}{'K':>4}{'train N':>9}{'fit s':>9}{'held-out LL/dim':>17}{'speed-up':>10}"
+    header = f"{'method':<38}{'K':>4}{'train N':>9}{'fit s':>9}{'held-out LL/dim':>17}{'speed-up':>10}"
     print(header)
     print("-" * len(header))
     for K in args.components:
@@ -78,6 +79,8 @@ def main() -> None:
         rows.append((f"SnippetPrior + {args.em_iters} EM iters (all)", x_train.shape[0], s_em, ll_em, None))
         s_sub, ll_sub = _ours(sub, x_val, K, args.rank, args.var_floor)
         rows.append(("SnippetPrior k-means+SVD (subset)", sub.shape[0], s_sub, ll_sub, None))
+        s_iso, ll_iso = _ours(sub, x_val, K, args.rank, 1e-4, whiten=False)
+        rows.append(("paper, isotropic, floor 1e-4 (subset)", sub.shape[0], s_iso, ll_iso, None))
         if not args.skip_full_sklearn:
             s, ll, it = _sklearn(sub, x_val, K, "full", args.var_floor, args.sklearn_max_iter, 0)
             rows.append((f"sklearn full ({it} it, subset)", sub.shape[0], s, ll, s / s_sub))
@@ -85,7 +88,7 @@ def main() -> None:
         rows.append((f"sklearn diag ({it} it, subset)", sub.shape[0], s, ll, s / s_sub))
         for name, n, sec, ll, speed in rows:
             sp = f"{speed:.1f}x" if speed is not None else ""
-            print(f"{name:<34}{K:>4}{n:>9}{sec:>9.2f}{ll:>17.3f}{sp:>10}", flush=True)
+            print(f"{name:<38}{K:>4}{n:>9}{sec:>9.2f}{ll:>17.3f}{sp:>10}", flush=True)
         print()
     print("speed-up = sklearn fit seconds / SnippetPrior fit seconds on the same subset")
 

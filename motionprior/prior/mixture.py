@@ -1,14 +1,19 @@
 """``SnippetPrior``: the Gaussian-mixture prior over snippet vectors (paper eq. 1).
 
-Each component ``j`` is a Gaussian with mean ``mu_j`` and a low-rank-plus-isotropic covariance
+The statistics live in whitened coordinates ``w = x @ W.T``, where ``W = G^(-1/2)`` for the
+covariance ``G`` of all training snippets (its eigenvalues floored at ``var_floor``); with
+``whiten=False``, ``W = I`` and this is exactly the paper's model. In ``w`` each component ``j``
+is a Gaussian with mean ``m_j`` and a low-rank-plus-isotropic covariance
 
-    Sigma_j = U_j diag(lambda_j) U_j^T + sigma_j^2 (I - U_j U_j^T),
+    C_j = U_j diag(lambda_j) U_j^T + sigma_j^2 (I - U_j U_j^T),
 
 where ``U_j`` ``(D, r)`` are the top ``r`` right singular vectors of the cluster's centred data,
 ``lambda_j = S_j^2 / n_j`` (the paper's ``Lambda_j = U S^2 U^T / n_j``) and ``sigma_j^2`` is the mean
-discarded variance, floored by ``var_floor`` so that the density is proper. A cluster with fewer
-than ``r + 1`` members pads ``U_j`` with zero columns whose ``lambda`` equals ``sigma_j^2``;
-the formulas below then stay exact.
+discarded variance, floored so that the density is proper. In snippet space the covariance is
+``W^-1 C_j W^-T``: the variance the rank-r basis leaves out keeps the shape of the data's own
+covariance instead of being spread evenly over all 660 coordinates, which raises the held-out
+likelihood a lot (see benchmarks/fit_prior.py). A cluster with fewer than ``r + 1`` members pads
+``U_j`` with zero columns whose ``lambda`` equals ``sigma_j^2``; the formulas stay exact.
 """
 
 from __future__ import annotations
@@ -37,7 +42,9 @@ class PriorConfig:
     Attributes:
         num_components: mixture components ``K`` (the paper's ``m``).
         rank: singular vectors kept per component ``r`` (the paper keeps 50).
-        var_floor: smallest variance, m^2, of any direction of any component.
+        var_floor: smallest variance, m^2: of any direction of the whitening covariance, or of
+            any component when ``whiten`` is off.
+        whiten: model the components in coordinates whitened by the training covariance.
         kmeans_restarts: k-means runs with different seeds; the lowest inertia wins.
         kmeans_iters: Lloyd iterations per run.
         em_iters: iterations of exact mixture-of-PPCA EM after k-means/SVD (0 = the paper).
@@ -47,7 +54,8 @@ class PriorConfig:
 
     num_components: int = 32
     rank: int = 50
-    var_floor: float = 1e-4
+    var_floor: float = 1e-6
+    whiten: bool = True
     kmeans_restarts: int = 3
     kmeans_iters: int = 100
     em_iters: int = 0
@@ -75,8 +83,10 @@ class SnippetPrior(nn.Module):
         config: :class:`PriorConfig` (``num_components`` and ``rank`` size the buffers).
         layout: the snippet layout (length, fps, joint names) the prior models.
 
-    Buffers (float64 unless converted): ``means (K, D)``, ``bases (K, D, r)``, ``variances (K, r)`` (m^2),
-    ``noise_var (K,)`` (m^2), ``log_weights (K,)``, ``var_floor ()``, ``counts (K,)``.
+    Buffers (float64 unless converted), in whitened coordinates: ``means (K, D)``,
+    ``bases (K, D, r)``, ``variances (K, r)``, ``noise_var (K,)``; and ``log_weights (K,)``,
+    ``counts (K,)``, ``whitener (D, D)`` ``W``, ``unwhitener (D, D)`` ``W^-1``,
+    ``log_det_whitener ()`` ``log|det W|``, ``var_floor ()`` (the floor in whitened units).
 
     Example:
         >>> import torch
@@ -103,6 +113,9 @@ class SnippetPrior(nn.Module):
         self.register_buffer("log_weights", torch.full((K,), -math.log(K), **f64))
         self.register_buffer("var_floor", torch.tensor(self.config.var_floor, **f64))
         self.register_buffer("counts", torch.zeros(K, **f64))
+        self.register_buffer("whitener", torch.eye(D, **f64))
+        self.register_buffer("unwhitener", torch.eye(D, **f64))
+        self.register_buffer("log_det_whitener", torch.zeros((), **f64))
         self.fit_report_ = None
 
     # ----------------------------------------------------------------- sizes
@@ -141,16 +154,26 @@ class SnippetPrior(nn.Module):
         self.fit_report_ = report
         return self
 
-    def set_parameters(self, *, means, bases, variances, noise_var, log_weights, counts) -> None:
-        """Replace all statistics (shapes as the buffers); variances are floored."""
+    def set_parameters(self, *, means, bases, variances, noise_var, log_weights, counts,
+                       whitener=None, unwhitener=None, var_floor=None) -> None:
+        """Replace all statistics (shapes as the buffers, whitened coordinates)."""
         K, D, r = bases.shape
         if means.shape != (K, D) or variances.shape != (K, r) or noise_var.shape != (K,):
             raise MotionPriorError("set_parameters: inconsistent shapes")
         if (K, D, r) != tuple(self.bases.shape):
             raise MotionPriorError(f"parameters of shape (K, D, r)={(K, D, r)} do not fit this prior's "
                                    f"{tuple(self.bases.shape)}")
-        floor = float(self.var_floor)
         dt = self.means.dtype
+        if whitener is not None:
+            self.whitener.copy_(whitener.to(dt))
+            self.unwhitener.copy_(unwhitener.to(dt))
+            sign, logdet = torch.linalg.slogdet(whitener.to(torch.float64))
+            if sign <= 0:
+                raise MotionPriorError("the whitener must have a positive determinant")
+            self.log_det_whitener.copy_(logdet.to(dt))
+        if var_floor is not None:
+            self.var_floor.fill_(float(var_floor))
+        floor = float(self.var_floor)
         self.means.copy_(means.to(dt))
         self.bases.copy_(bases.to(dt))
         self.noise_var.copy_(noise_var.clamp_min(floor).to(dt))
@@ -172,16 +195,17 @@ class SnippetPrior(nn.Module):
         """
         x = self._check_input(x)
         f64 = torch.float64
+        W = self.whitener.to(f64)
         mu, U = self.means.to(f64), self.bases.to(f64)
         lam, s2 = self.variances.to(f64), self.noise_var.to(f64)
         D, r = self.dim, self.rank
         mu_sq = (mu * mu).sum(1)                          # (K,)
         muU = torch.einsum("kd,kdr->kr", mu, U)          # (K, r)
-        logdet = lam.log().sum(1) + (D - r) * s2.log()  # (K,)
+        logdet = lam.log().sum(1) + (D - r) * s2.log() - 2.0 * self.log_det_whitener.to(f64)  # (K,)
         U_flat = U.permute(1, 0, 2).reshape(D, -1)       # (D, K*r)
         out = []
         for s in range(0, x.shape[0], chunk):
-            xb = x[s : s + chunk].to(f64)
+            xb = x[s : s + chunk].to(f64) @ W.T
             z = (xb @ U_flat).reshape(xb.shape[0], -1, r) - muU        # (B, K, r)
             d2 = ((xb * xb).sum(1, keepdim=True) - 2.0 * xb @ mu.T + mu_sq).clamp_min(0)
             resid = (d2 - (z * z).sum(-1)).clamp_min(0)
@@ -215,11 +239,16 @@ class SnippetPrior(nn.Module):
         return self.joint_log_prob(x).argmax(1)
 
     def covariance(self, j: int) -> torch.Tensor:
-        """Dense ``(D, D)`` covariance of component ``j`` (float64), for checks."""
+        """Dense ``(D, D)`` covariance of component ``j`` in snippet space (float64, m^2)."""
         U = self.bases[j].to(torch.float64)
         lam, s2 = self.variances[j].to(torch.float64), self.noise_var[j].to(torch.float64)
         eye = torch.eye(self.dim, dtype=torch.float64, device=U.device)
-        return (U * lam) @ U.T + s2 * (eye - U @ U.T)
+        Wi = self.unwhitener.to(torch.float64)
+        return Wi @ ((U * lam) @ U.T + s2 * (eye - U @ U.T)) @ Wi.T
+
+    def mean_snippets(self) -> torch.Tensor:
+        """``(K, D)`` component means in snippet space (metres)."""
+        return self.means @ self.unwhitener.T
 
     def sample(self, n: int, generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """Draw ``n`` snippets: returns ``(x (n, D), component (n,))``."""
@@ -229,8 +258,8 @@ class SnippetPrior(nn.Module):
         a = torch.randn(n, self.rank, generator=generator).to(self.means) * self.variances[comp].sqrt()
         e = torch.randn(n, self.dim, generator=generator).to(self.means)
         e = e - torch.einsum("ndr,nr->nd", U, torch.einsum("ndr,nd->nr", U, e))
-        x = self.means[comp] + torch.einsum("ndr,nr->nd", U, a) + e * self.noise_var[comp].sqrt()[:, None]
-        return x, comp
+        w = self.means[comp] + torch.einsum("ndr,nr->nd", U, a) + e * self.noise_var[comp].sqrt()[:, None]
+        return w @ self.unwhitener.T, comp
 
     # ----------------------------------------------------------------- checkpoints
     def checkpoint(self, meta: dict | None = None) -> dict:

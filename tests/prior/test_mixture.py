@@ -26,19 +26,20 @@ def planted(seed=0, n_per=(600, 400, 300), D=18, rank=3, spread=6.0):
     return torch.cat(xs).float(), params
 
 
-def fitted(x, K=3, rank=3, **kw):
-    cfg = PriorConfig(num_components=K, rank=rank, var_floor=1e-4, **kw)
+def fitted(x, K=3, rank=3, whiten=False, **kw):
+    cfg = PriorConfig(num_components=K, rank=rank, var_floor=1e-4, whiten=whiten, **kw)
     return SnippetPrior(cfg, LAYOUT).fit(x)
 
 
-def test_log_prob_matches_torch_distributions():
+@pytest.mark.parametrize("whiten", [False, True])
+def test_log_prob_matches_torch_distributions(whiten):
     x, _ = planted()
-    prior = fitted(x).double()  # compare the same parameters at float64
-    comps = [torch.distributions.MultivariateNormal(prior.means[j].double(), prior.covariance(j))
-             for j in range(3)]
+    prior = fitted(x, whiten=whiten)
+    means = prior.mean_snippets()
+    comps = [torch.distributions.MultivariateNormal(means[j], prior.covariance(j)) for j in range(3)]
     mix = torch.distributions.MixtureSameFamily(
         torch.distributions.Categorical(logits=prior.log_weights.double()),
-        torch.distributions.MultivariateNormal(prior.means.double(), torch.stack([prior.covariance(j) for j in range(3)])),
+        torch.distributions.MultivariateNormal(means, torch.stack([prior.covariance(j) for j in range(3)])),
     )
     xq = x[::37].double()
     torch.testing.assert_close(prior.log_prob(xq), mix.log_prob(xq), rtol=1e-9, atol=1e-8)
@@ -61,6 +62,30 @@ def test_fit_recovers_planted_mixture():
     torch.testing.assert_close(prior.weights.sum(), torch.tensor(1.0, dtype=torch.float64))
 
 
+def test_whitening_helps_when_the_residual_shape_is_shared():
+    """Low-rank clusters whose leftover variance has one shared, very uneven shape (as in mocap,
+    where some coordinates barely move): the whitened model should score held-out data higher."""
+    g = torch.Generator().manual_seed(4)
+    D, n = 30, 3000
+    scales = torch.logspace(-3, 0, D, dtype=torch.float64)  # shared residual std per coordinate
+    def draw(n):
+        xs = []
+        for j in range(3):
+            gj = torch.Generator().manual_seed(100 + j)
+            mu = torch.randn(D, generator=gj, dtype=torch.float64) * scales * 3
+            U, _ = torch.linalg.qr(torch.randn(D, 2, generator=gj, dtype=torch.float64))
+            a = torch.randn(n, 2, generator=g, dtype=torch.float64) * 0.5
+            xs.append(mu + a @ U.T + torch.randn(n, D, generator=g, dtype=torch.float64) * scales)
+        return torch.cat(xs)
+    train, test = draw(n), draw(n)
+    layout = SnippetLayout(length=1, fps=30.0, joint_names=tuple("abcdefghij"))
+    scores = {}
+    for whiten in (False, True):
+        cfg = PriorConfig(num_components=3, rank=2, var_floor=1e-8, whiten=whiten)
+        scores[whiten] = SnippetPrior(cfg, layout).fit(train.float()).score(test)
+    assert scores[True] > scores[False] + 20.0, scores  # nats per sample
+
+
 def test_density_integrates_to_one_in_low_dimension():
     g = torch.Generator().manual_seed(0)
     x = torch.cat([torch.randn(500, 3, generator=g) * 0.5, torch.randn(500, 3, generator=g) * 0.3 + 3])
@@ -75,7 +100,7 @@ def test_density_integrates_to_one_in_low_dimension():
 
 def test_small_cluster_below_rank_is_proper():
     x, _ = planted(n_per=(600, 400, 4), spread=20.0)
-    prior = fitted(x, rank=6)
+    prior = fitted(x, rank=6, whiten=False)
     small = int(prior.counts.argmin())
     assert int(prior.counts[small]) == 4
     # 3 real directions, the rest padded at the floor variance
@@ -100,9 +125,10 @@ def test_responsibilities_predict_and_sample():
     assert abs(prior.score(s) - prior.score(x)) < 1.0
 
 
-def test_em_refinement_does_not_lower_training_likelihood():
+@pytest.mark.parametrize("whiten", [False, True])
+def test_em_refinement_does_not_lower_training_likelihood(whiten):
     x, _ = planted(seed=2)
-    prior = fitted(x, K=3, em_iters=4)
+    prior = fitted(x, K=3, em_iters=4, whiten=whiten)
     ll = prior.fit_report_.em_log_likelihood
     assert len(ll) == 5
     assert all(b >= a - 1e-6 for a, b in zip(ll, ll[1:]))
@@ -110,7 +136,7 @@ def test_em_refinement_does_not_lower_training_likelihood():
 
 def test_save_load_roundtrip_strict(tmp_path):
     x, _ = planted()
-    prior = fitted(x)
+    prior = fitted(x, whiten=True)
     path = prior.save(tmp_path / "p.pt", meta={"data": "planted"})
     loaded = SnippetPrior.load(path)
     torch.testing.assert_close(loaded.log_prob(x[:20]), prior.log_prob(x[:20]))
