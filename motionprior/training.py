@@ -172,7 +172,7 @@ def log_training(writer: Writer, result: TrainResult, x_train: torch.Tensor, x_v
     writer.add_figure("clusters/sizes", cluster_sizes_figure(counts), 0)
     writer.add_figure("spectra/singular_values", spectrum_figure(report.singular_values.numpy(), counts), 0)
     order = np.argsort(-counts)[:max_figure_components]
-    means = snippet_joints(prior.means[torch.as_tensor(order)].float(), prior.layout.length).numpy()
+    means = snippet_joints(prior.mean_snippets()[torch.as_tensor(order)].float(), prior.layout.length).numpy()
     writer.add_figure("components/mean_snippets",
                       snippet_grid_figure(means, [f"#{j} n={counts[j]}" for j in order]), 0)
     gen = torch.Generator().manual_seed(0)

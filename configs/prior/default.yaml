@@ -1,7 +1,9 @@
-# The paper's prior: k-means into K clusters, a truncated SVD (rank 50) per cluster.
+# The paper's prior (k-means into K clusters, a truncated SVD of rank 50 per cluster), fit in
+# coordinates whitened by the training covariance so the discarded variance keeps its shape.
 num_components: 32
 rank: 50
-var_floor: 1.0e-4           # m^2: no direction of any component has less variance (1 cm std)
+var_floor: 1.0e-6           # m^2: smallest variance of any direction of the whitening covariance
+whiten: true                # false = the paper's isotropic leftover variance (see prior=paper)
 kmeans_restarts: 3
 kmeans_iters: 100
 em_iters: 0                 # > 0: exact mixture-of-PPCA EM after k-means/SVD (beyond the paper)

@@ -19,13 +19,23 @@ def _figure(rows: int, cols: int, size: tuple[float, float]):
 
 def _draw_view(ax, joints: np.ndarray, hor: int, title: str | None) -> None:
     """Draw the ``(L, J, 3)`` frames of a snippet in one 2D view, colours running over time."""
+    from matplotlib.collections import LineCollection
+
     L = joints.shape[0]
-    colours = [(t / max(L - 1, 1), 0.2, 1.0 - t / max(L - 1, 1)) for t in range(L)]
-    for t in range(L):
-        for c, p in BONES:
-            side = JOINT_NAMES[c][:2]
-            ls = "-" if side != "r_" else "--"
-            ax.plot(joints[t, [c, p], hor], joints[t, [c, p], 1], ls, color=colours[t], lw=0.8)
+    child, parent = np.array(BONES).T
+    right = np.array([JOINT_NAMES[c].startswith("r_") for c in child])
+    segs = np.stack([joints[:, child][..., [hor, 1]], joints[:, parent][..., [hor, 1]]], axis=2)  # (L, B, 2, 2)
+    t = np.repeat(np.linspace(0.0, 1.0, L), len(child))
+    colours = np.stack([t, np.full_like(t, 0.2), 1.0 - t], axis=1)
+    styles = np.tile(np.where(right, "dashed", "solid"), L)
+    flat = segs.reshape(-1, 2, 2)
+    for style in ("solid", "dashed"):
+        keep = styles == style
+        ax.add_collection(LineCollection(flat[keep], colors=colours[keep], linewidths=0.8, linestyles=style))
+    pts = flat.reshape(-1, 2)
+    pad = 0.05
+    ax.set_xlim(pts[:, 0].min() - pad, pts[:, 0].max() + pad)
+    ax.set_ylim(pts[:, 1].min() - pad, pts[:, 1].max() + pad)
     ax.set_aspect("equal")
     ax.set_xticks([])
     ax.set_yticks([])
