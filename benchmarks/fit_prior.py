@@ -5,8 +5,9 @@
 Trains on CMU snippets (all of $MOTIONPRIOR_DATA/mocap/cmu at 30 fps, stride 1, mirrored), holds
 out subjects 7 and 131, and prints one table. scikit-learn's full-covariance mixture is too slow
 for all snippets in 660 dimensions, so every method is also run on the same random subset of the
-training snippets; its size is printed. scikit-learn gets ``reg_covar`` equal to our variance
-floor (1e-6 m^2, which is also scikit-learn's default), so both have the same smallest variance.
+training snippets; its size is printed. scikit-learn's full-covariance mixture is run with
+``reg_covar`` equal to our variance floor (1e-6 m^2, also scikit-learn's default) and with 1e-4,
+which suits it better in 660 dimensions; the speed-up is against the faster of the two.
 "isotropic" rows are the paper's model exactly (no whitening; see motionprior/prior/mixture.py).
 """
 
@@ -51,6 +52,8 @@ def main() -> None:
     ap.add_argument("--rank", type=int, default=50)
     ap.add_argument("--var-floor", type=float, default=1e-6)
     ap.add_argument("--sklearn-max-iter", type=int, default=100)
+    ap.add_argument("--sklearn-reg", type=float, nargs="+", default=[1e-6, 1e-4],
+                    help="reg_covar values of the full-covariance rows")
     ap.add_argument("--em-iters", type=int, default=5, help="EM iterations of the 'ours+EM' rows")
     ap.add_argument("--skip-full-sklearn", action="store_true")
     args = ap.parse_args()
@@ -59,7 +62,9 @@ def main() -> None:
         raise SystemExit("set MOTIONPRIOR_DATA (e.g. MOTIONPRIOR_DATA=../shared)")
     torch.set_num_threads(os.cpu_count() or 1)
     t0 = time.perf_counter()
-    motions = load_folder(Path(root) / "mocap/cmu", exclude=["daz/standard.bvh"], progress=False)
+    # as configs/data/cmu.yaml: no 3-frame reference skeleton, and 01_01 once (as AMC)
+    motions = load_folder(Path(root) / "mocap/cmu", exclude=["daz/standard.bvh", "original/fairmotion/01_01.bvh"],
+                          progress=False)
     split = split_by_subject(motions, ["7", "131"])
     x_train = snippets_from_motions(split.train, 11, 1, mirror=True)
     x_val = snippets_from_motions(split.val, 11, 1, mirror=False)
@@ -68,7 +73,7 @@ def main() -> None:
     print(f"data: {split.summary()}; loaded in {time.perf_counter() - t0:.1f} s")
     print(f"snippets: {x_train.shape[0]} train (mirrored), {x_val.shape[0]} held out, D={x_train.shape[1]}; "
           f"subset: {sub.shape[0]} random training snippets\n")
-    header = f"{'method':<38}{'K':>4}{'train N':>9}{'fit s':>9}{'held-out LL/dim':>17}{'speed-up':>10}"
+    header = f"{'method':<42}{'K':>4}{'train N':>9}{'fit s':>9}{'held-out LL/dim':>17}{'speed-up':>10}"
     print(header)
     print("-" * len(header))
     for K in args.components:
@@ -82,13 +87,14 @@ def main() -> None:
         s_iso, ll_iso = _ours(sub, x_val, K, args.rank, 1e-4, whiten=False)
         rows.append(("paper, isotropic, floor 1e-4 (subset)", sub.shape[0], s_iso, ll_iso, None))
         if not args.skip_full_sklearn:
-            s, ll, it = _sklearn(sub, x_val, K, "full", args.var_floor, args.sklearn_max_iter, 0)
-            rows.append((f"sklearn full ({it} it, subset)", sub.shape[0], s, ll, s / s_sub))
+            for reg in args.sklearn_reg:
+                s, ll, it = _sklearn(sub, x_val, K, "full", reg, args.sklearn_max_iter, 0)
+                rows.append((f"sklearn full reg {reg:g} ({it} it, subset)", sub.shape[0], s, ll, s / s_sub))
         s, ll, it = _sklearn(sub, x_val, K, "diag", args.var_floor, args.sklearn_max_iter, 0)
         rows.append((f"sklearn diag ({it} it, subset)", sub.shape[0], s, ll, s / s_sub))
         for name, n, sec, ll, speed in rows:
             sp = f"{speed:.1f}x" if speed is not None else ""
-            print(f"{name:<38}{K:>4}{n:>9}{sec:>9.2f}{ll:>17.3f}{sp:>10}", flush=True)
+            print(f"{name:<42}{K:>4}{n:>9}{sec:>9.2f}{ll:>17.3f}{sp:>10}", flush=True)
         print()
     print("speed-up = sklearn fit seconds / SnippetPrior fit seconds on the same subset")
 

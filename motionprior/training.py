@@ -170,7 +170,8 @@ def log_training(writer: Writer, result: TrainResult, x_train: torch.Tensor, x_v
     for j, n in enumerate(counts):
         writer.add_scalar("clusters/size", float(n), j)
     writer.add_figure("clusters/sizes", cluster_sizes_figure(counts), 0)
-    writer.add_figure("spectra/singular_values", spectrum_figure(report.singular_values.numpy(), counts), 0)
+    unit = "whitened units" if prior.config.whiten else "m²"
+    writer.add_figure("spectra/singular_values", spectrum_figure(report.singular_values.numpy(), counts, unit), 0)
     order = np.argsort(-counts)[:max_figure_components]
     means = snippet_joints(prior.mean_snippets()[torch.as_tensor(order)].float(), prior.layout.length).numpy()
     writer.add_figure("components/mean_snippets",

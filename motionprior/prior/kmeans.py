@@ -117,7 +117,7 @@ def kmeans(
         raise MotionPriorError(f"kmeans needs 1 <= k <= N; got k={k}, N={x.shape[0]}")
     x_sq = (x * x).sum(1)
     threshold = tol * float(x.var(0).mean()) if x.shape[0] > 1 else 0.0
-    best: KMeansResult | None = None
+    runs: list[KMeansResult] = []
     for _ in range(max(1, n_init)):
         centers = kmeans_plusplus(x, k, generator)
         it = 0
@@ -135,8 +135,5 @@ def kmeans(
             if shift <= threshold and not empty.numel():
                 break
         d_min, labels = _nearest(x, x_sq, centers)
-        inertia = float(d_min.sum())
-        if best is None or inertia < best.inertia:
-            best = KMeansResult(centers, labels, inertia, it)
-    assert best is not None  # n_init >= 1
-    return best
+        runs.append(KMeansResult(centers, labels, float(d_min.sum()), it))
+    return min(runs, key=lambda r: r.inertia)

@@ -74,8 +74,9 @@ def snippet_grid_figure(snippets: np.ndarray, titles: Sequence[str] | None = Non
     return fig
 
 
-def spectrum_figure(singular_values: np.ndarray, counts: np.ndarray):
-    """Per-component variance spectra ``S^2 / n_j`` (log scale), ``(K, r)`` and ``(K,)``."""
+def spectrum_figure(singular_values: np.ndarray, counts: np.ndarray, unit: str = "m²"):
+    """Per-component variance spectra ``S^2 / n_j`` (log scale), ``(K, r)`` and ``(K,)``;
+    ``unit`` labels the axis ("whitened" when the prior lives in whitened coordinates)."""
     fig, axes = _figure(1, 1, (5, 3.5))
     ax = axes[0, 0]
     sv = np.asarray(singular_values, np.float64)
@@ -85,7 +86,7 @@ def spectrum_figure(singular_values: np.ndarray, counts: np.ndarray):
         var = var[var > 0]
         ax.semilogy(np.arange(1, var.size + 1), var, lw=0.8)
     ax.set_xlabel("component direction")
-    ax.set_ylabel("variance (m²)")
+    ax.set_ylabel(f"variance ({unit})")
     ax.set_title("singular-value spectra per component")
     fig.tight_layout()
     return fig

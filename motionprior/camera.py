@@ -1,0 +1,81 @@
+"""The orthographic render ``R_{theta, s, v}`` of paper eq. (2), in pixel convention.
+
+Frames and units:
+
+* **world**: metres, Y up (snippets and :class:`~motionprior.Motion`);
+* **camera**: metres, x right, y down, z away from the camera (right-handed, as OpenCV);
+* **image**: pixels, u to the right, v down.
+
+A world point ``X`` is rotated by ``theta`` about the vertical axis, turned into the camera frame
+by ``C = diag(1, -1, -1)`` (so at ``theta = 0`` a body facing +Z faces the camera), optionally
+tilted by a known camera ``pitch`` (about camera x) and ``roll`` (about camera z), and then
+projected orthographically: ``(u, v) = s * (x_c, y_c) + (v_u, v_v)``. ``s`` is pixels per metre.
+
+Example:
+    >>> import torch
+    >>> X = torch.tensor([[0.0, 1.0, 0.0]])                  # 1 m above the origin
+    >>> project(X, theta=torch.tensor(0.0), scale=torch.tensor(100.0), offset=torch.tensor([320.0, 240.0]))
+    tensor([[320., 140.]])
+"""
+
+from __future__ import annotations
+
+import torch
+
+_C = torch.tensor([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
+
+
+def yaw_matrix(theta: torch.Tensor) -> torch.Tensor:
+    """Rotations about the world's vertical (Y) axis: ``(...) -> (..., 3, 3)``, radians."""
+    c, s = torch.cos(theta), torch.sin(theta)
+    z, o = torch.zeros_like(theta), torch.ones_like(theta)
+    return torch.stack([torch.stack([c, z, s], -1), torch.stack([z, o, z], -1),
+                        torch.stack([-s, z, c], -1)], -2)
+
+
+def tilt_matrix(pitch: float | torch.Tensor = 0.0, roll: float | torch.Tensor = 0.0,
+                dtype=torch.float32, device=None) -> torch.Tensor:
+    """``(3, 3)`` camera tilt: ``pitch`` about camera x (positive looks down), then ``roll``
+    about the optical axis; radians."""
+    p = torch.as_tensor(pitch, dtype=dtype, device=device)
+    r = torch.as_tensor(roll, dtype=dtype, device=device)
+    cp, sp, cr, sr = torch.cos(p), torch.sin(p), torch.cos(r), torch.sin(r)
+    one, zero = torch.ones_like(p), torch.zeros_like(p)
+    Rx = torch.stack([torch.stack([one, zero, zero]), torch.stack([zero, cp, -sp]), torch.stack([zero, sp, cp])])
+    Rz = torch.stack([torch.stack([cr, -sr, zero]), torch.stack([sr, cr, zero]), torch.stack([zero, zero, one])])
+    return Rz @ Rx
+
+
+def world_to_camera(theta: torch.Tensor, pitch=0.0, roll=0.0) -> torch.Tensor:
+    """``(..., 3, 3)`` rotation taking world vectors to camera vectors for yaw ``theta (...)``."""
+    tilt = tilt_matrix(pitch, roll, dtype=theta.dtype, device=theta.device)
+    return tilt @ _C.to(theta) @ yaw_matrix(theta)
+
+
+def to_camera(points: torch.Tensor, theta: torch.Tensor, pitch=0.0, roll=0.0) -> torch.Tensor:
+    """Rotate world points ``(..., N, 3)`` into the camera frame (metres, no translation)."""
+    R = world_to_camera(theta, pitch, roll)
+    return points @ R.transpose(-1, -2)
+
+
+def project(points: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor,
+            pitch=0.0, roll=0.0) -> torch.Tensor:
+    """Render world points to pixels.
+
+    Args:
+        points: ``(..., N, 3)`` world points, metres, Y up.
+        theta: ``(...)`` yaw about the vertical axis, radians.
+        scale: ``(...)`` pixels per metre.
+        offset: ``(..., 2)`` image translation ``(v_u, v_v)``, pixels.
+        pitch, roll: known camera tilt, radians.
+
+    Returns:
+        ``(..., N, 2)`` pixels (u right, v down).
+    """
+    cam = to_camera(points, theta, pitch, roll)
+    return scale[..., None, None] * cam[..., :2] + offset[..., None, :]
+
+
+def projection_matrix(theta: torch.Tensor, scale: torch.Tensor, pitch=0.0, roll=0.0) -> torch.Tensor:
+    """``(..., 2, 3)``: the linear part of :func:`project` for one point."""
+    return scale[..., None, None] * world_to_camera(theta, pitch, roll)[..., :2, :]
