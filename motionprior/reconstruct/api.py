@@ -1,0 +1,130 @@
+"""``reconstruct()``: 2D points in, 3D motion out (paper section 3)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import torch
+
+from ..errors import MotionPriorError
+from ..skeleton import JOINT_NAMES, NUM_JOINTS
+from .config import ReconstructConfig
+from .posterior import PriorTensors, posterior_point_variance
+from .result import Reconstruction
+from .solver import solve_snippets
+from .stitch import align_depths, blend, camera_points, choose_hypotheses, transition_costs
+
+
+def _validate(points2d, confidence, prior) -> tuple[torch.Tensor, torch.Tensor]:
+    pts = torch.as_tensor(np.asarray(points2d) if not torch.is_tensor(points2d) else points2d).to(torch.float64)
+    if pts.dim() != 3 or pts.shape[1:] != (NUM_JOINTS, 2) or pts.shape[0] < 1:
+        raise MotionPriorError(f"points2d must have shape (T, {NUM_JOINTS}, 2) with T >= 1, pixels; "
+                               f"got {tuple(pts.shape)}")
+    mask = torch.isfinite(pts).all(-1)
+    if confidence is not None:
+        conf = torch.as_tensor(np.asarray(confidence) if not torch.is_tensor(confidence) else confidence).to(torch.float64)
+        if conf.shape != pts.shape[:2]:
+            raise MotionPriorError(f"confidence must have shape (T, {NUM_JOINTS}) = {tuple(pts.shape[:2])}; "
+                                   f"got {tuple(conf.shape)}")
+        if not torch.isfinite(conf).all() or (conf < 0).any() or (conf > 1).any():
+            raise MotionPriorError("confidence must be finite and within [0, 1] (0 = missing)")
+        mask &= conf > 0
+    if not mask.any():
+        raise MotionPriorError("every 2D point is missing (NaN or confidence 0); nothing to reconstruct")
+    names = tuple(prior.layout.joint_names)
+    if names != JOINT_NAMES:
+        raise MotionPriorError(f"the prior models joints {names[:4]}..., not motionprior's 20 body points; "
+                               "train a prior on motionprior.JOINT_NAMES")
+    return pts, mask
+
+
+def window_starts(num_frames: int, length: int, stride: int) -> torch.Tensor:
+    """Starts of the snippets: every ``stride`` frames, plus one ending at the last frame."""
+    if num_frames <= length:
+        return torch.zeros(1, dtype=torch.long)
+    starts = list(range(0, num_frames - length + 1, stride))
+    if starts[-1] != num_frames - length:
+        starts.append(num_frames - length)
+    return torch.tensor(starts)
+
+
+def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | None = None,
+                **options) -> Reconstruction:
+    """Lift 2D body points to 3D with the snippet prior (MAP of paper eq. 2 per snippet, stitched).
+
+    Args:
+        points2d: ``(T, J, 2)`` pixels (u right, v down), ``J = 20`` in
+            :data:`~motionprior.JOINT_NAMES` order; NaN marks a missing point. Any ``T >= 1``:
+            a sequence shorter than a snippet is padded with missing frames and reconstructed.
+        prior: a :class:`~motionprior.SnippetPrior`; the input is assumed to be at its fps.
+        confidence: optional ``(T, J)`` in [0, 1]; 0 means missing.
+        config: a :class:`ReconstructConfig`; keyword ``options`` override its fields.
+
+    Returns:
+        :class:`Reconstruction`, ``joints3d`` ``(T, J, 3)`` metres in the camera frame.
+
+    Example:
+        >>> import motionprior as mp                                       # doctest: +SKIP
+        >>> prior = mp.SnippetPrior.load("prior.pt")                       # doctest: +SKIP
+        >>> res = mp.reconstruct(points2d, prior)                          # doctest: +SKIP
+        >>> res.joints3d.shape                                             # doctest: +SKIP
+        torch.Size([120, 20, 3])
+    """
+    cfg = replace(config or ReconstructConfig(), **options) if options else (config or ReconstructConfig())
+    pts, mask = _validate(points2d, confidence, prior)
+    T = pts.shape[0]
+    L = prior.layout.length
+    T_pad = max(T, L)
+    if T_pad > T:  # too short for one snippet: the missing frames are left to the prior
+        pts = torch.cat([pts, torch.full((T_pad - T, NUM_JOINTS, 2), float("nan"), dtype=pts.dtype)])
+        mask = torch.cat([mask, torch.zeros(T_pad - T, NUM_JOINTS, dtype=torch.bool)])
+    starts = window_starts(T_pad, L, cfg.stride)
+    idx = starts[:, None] + torch.arange(L)[None]                       # (N, L)
+    y = pts[idx].reshape(len(starts), L * NUM_JOINTS, 2)
+    m = mask[idx].reshape(len(starts), L * NUM_JOINTS)
+    y = torch.where(m[..., None], y, torch.zeros_like(y))
+    pt = PriorTensors.from_prior(prior)
+    hyp = solve_snippets(prior, pt, y, m, cfg)
+    N, H = hyp.theta.shape
+    snip = hyp.snippet.reshape(N, H, L, NUM_JOINTS, 3)
+    cam = camera_points(snip, hyp.theta, hyp.scale, hyp.offset, cfg.pitch, cfg.roll)
+    path = choose_hypotheses(hyp.objective, transition_costs(cam, starts, cfg.flip_weight))
+    ar = torch.arange(N)
+    # one metric scale for the sequence (a body does not change size): each window keeps its
+    # image, its snippet is resized by s_n / s_ref
+    s_n = hyp.scale[ar, path]
+    s_ref = s_n.median()
+    chosen = camera_points(snip[ar, path] * (s_n / s_ref)[:, None, None, None], hyp.theta[ar, path],
+                           torch.full_like(s_n, float(s_ref)), hyp.offset[ar, path], cfg.pitch, cfg.roll)
+    z = align_depths(chosen, starts, cfg.align_depth)
+    chosen = chosen.clone()
+    chosen[..., 2] += z[:, None, None]
+    var = posterior_point_variance(pt, hyp.component[ar, path], hyp.chol[ar, path]).reshape(N, L, NUM_JOINTS)
+    var = var * (s_n / s_ref)[:, None, None] ** 2
+    joints, joint_var = blend(chosen, starts, T_pad, var)
+    inlier, _ = blend(hyp.inlier[ar, path].reshape(N, L, NUM_JOINTS), starts, T_pad)
+    joints = joints - torch.tensor([0.0, 0.0, float(joints[:, 0, 2].mean())], dtype=joints.dtype)
+    contacts = None
+    if cfg.ground_contact and T >= 3:
+        joints, contacts = _ground_contact(joints[:T], prior.layout.fps, cfg)
+    obj = hyp.objective[ar, path]
+    return Reconstruction(
+        joints3d=joints[:T].float(), joint_std=joint_var[:T].sqrt().float(),
+        theta=hyp.theta[ar, path], scale=torch.full_like(s_n, float(s_ref)), translation=hyp.offset[ar, path],
+        window_starts=starts, component=hyp.component[ar, path],
+        responsibilities=hyp.responsibilities[ar, path], inlier_prob=inlier[:T].float(),
+        snippet_log_posterior=obj, log_posterior=float(obj.sum()), contacts=contacts,
+        fps=float(prior.layout.fps), config=cfg)
+
+
+def _ground_contact(joints: torch.Tensor, fps: float, cfg: ReconstructConfig):
+    """Detect foot contacts and remove the rigid slip along the line of sight."""
+    from ..camera import world_to_camera
+    from .contact import detect_contacts, remove_slip
+
+    up = world_to_camera(torch.zeros((), dtype=joints.dtype), cfg.pitch, cfg.roll) @ torch.tensor(
+        [0.0, 1.0, 0.0], dtype=joints.dtype)
+    contacts = detect_contacts(joints, fps, up=up)
+    fixed = remove_slip(joints, contacts, fps, up=up)
+    return fixed.joints.to(joints.dtype), contacts

@@ -1,0 +1,70 @@
+"""Options of :func:`motionprior.reconstruct` (the Hydra group ``reconstruct/`` mirrors them)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import MotionPriorError
+
+
+@dataclass(frozen=True)
+class ReconstructConfig:
+    """How 2D points are lifted.
+
+    Attributes:
+        sigma: inlier noise of a 2D point, pixels (std per coordinate).
+        outlier_rate: prior probability that a point is an outlier (the second noise process).
+        outlier_sigma: std of the broad outlier density, in units of the 2D body size.
+        robust: use the outlier process; ``False`` treats every point as an inlier.
+        stride: frames between the starts of consecutive snippets (< the snippet length blends).
+        num_yaw_starts: starting yaws of the multi-start search (evenly spaced over 360 deg).
+        em_iters: EM iterations (closed-form posterior, camera update, inlier weights).
+        keep_hypotheses: camera hypotheses per snippet kept for the sequence-level choice.
+        top_components: components kept per snippet after the first E-step.
+        refine_steps: autograd (Adam) steps on the full objective, batched over snippets.
+        refine_lr: step size of that refinement.
+        closed_form: use the closed-form E/M step; ``False`` is autograd-only MAP (ablation).
+        align_depth: align each snippet's depth offset to its neighbours before blending.
+        flip_weight: weight of the overlap disagreement (per m^2) in the hypothesis choice.
+        ground_contact: detect foot contacts and remove the slip along the line of sight.
+        pitch, roll: known camera tilt, radians.
+    """
+
+    sigma: float = 2.0
+    outlier_rate: float = 0.05
+    outlier_sigma: float = 1.0
+    robust: bool = True
+    stride: int = 2
+    num_yaw_starts: int = 8
+    em_iters: int = 6
+    keep_hypotheses: int = 4
+    top_components: int = 3
+    refine_steps: int = 0
+    refine_lr: float = 0.01
+    closed_form: bool = True
+    align_depth: bool = True
+    flip_weight: float = 200.0
+    ground_contact: bool = True
+    pitch: float = 0.0
+    roll: float = 0.0
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.sigma > 0, f"sigma must be > 0 pixels; got {self.sigma!r}"),
+            (0.0 <= self.outlier_rate < 1.0, f"outlier_rate must be in [0, 1); got {self.outlier_rate!r}"),
+            (self.outlier_sigma > 0, f"outlier_sigma must be > 0; got {self.outlier_sigma!r}"),
+            (isinstance(self.stride, int) and self.stride >= 1, f"stride must be an int >= 1; got {self.stride!r}"),
+            (self.num_yaw_starts >= 1, f"num_yaw_starts must be >= 1; got {self.num_yaw_starts!r}"),
+            (self.em_iters >= 1, f"em_iters must be >= 1; got {self.em_iters!r}"),
+            (self.keep_hypotheses >= 1, f"keep_hypotheses must be >= 1; got {self.keep_hypotheses!r}"),
+            (self.top_components >= 1, f"top_components must be >= 1; got {self.top_components!r}"),
+            (self.refine_steps >= 0, f"refine_steps must be >= 0; got {self.refine_steps!r}"),
+            (self.closed_form or self.refine_steps > 0,
+             "closed_form=False (autograd-only MAP) needs refine_steps > 0"),
+            (abs(self.pitch) < math.pi / 2 and abs(self.roll) < math.pi,
+             f"pitch must be within +-90 deg and roll within +-180 deg; got {self.pitch!r}, {self.roll!r}"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise MotionPriorError(message)

@@ -1,0 +1,53 @@
+"""The typed result of :func:`motionprior.reconstruct`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from .config import ReconstructConfig
+
+
+@dataclass
+class Reconstruction:
+    """3D motion lifted from 2D points.
+
+    ``T`` frames, ``J = 20`` joints, ``N`` snippets (windows of ``L`` frames), ``K`` components.
+
+    Attributes:
+        joints3d: ``(T, J, 3)`` metres, camera frame: x right, y down, z away from the camera
+            (depth known up to one offset for the sequence).
+        joint_std: ``(T, J)`` posterior standard deviation per joint and axis, metres.
+        theta: ``(N,)`` yaw of every snippet about the vertical axis, radians.
+        scale: ``(N,)`` pixels per metre.
+        translation: ``(N, 2)`` image translation ``v``, pixels.
+        window_starts: ``(N,)`` first frame of every snippet.
+        component: ``(N,)`` the chosen mixture component.
+        responsibilities: ``(N, K)`` posterior component probabilities.
+        inlier_prob: ``(T, J)`` probability that each 2D point is an inlier (0 where missing).
+        snippet_log_posterior: ``(N,)`` eq. (2) log-posterior of each chosen snippet, nats.
+        log_posterior: their sum, nats.
+        contacts: ``(T, 2)`` detected (left, right) foot contacts, or ``None``.
+        fps: frame rate of the prior (the input is assumed to be at it).
+        config: the options used.
+    """
+
+    joints3d: torch.Tensor
+    joint_std: torch.Tensor
+    theta: torch.Tensor
+    scale: torch.Tensor
+    translation: torch.Tensor
+    window_starts: torch.Tensor
+    component: torch.Tensor
+    responsibilities: torch.Tensor
+    inlier_prob: torch.Tensor
+    snippet_log_posterior: torch.Tensor
+    log_posterior: float
+    contacts: torch.Tensor | None
+    fps: float
+    config: ReconstructConfig
+
+    @property
+    def num_frames(self) -> int:
+        return int(self.joints3d.shape[0])

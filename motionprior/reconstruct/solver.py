@@ -1,0 +1,168 @@
+"""Per-snippet MAP of paper eq. (2): multi-start EM over components and camera, then autograd."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+
+from ..camera import project
+from .camera_fit import fit_scale_offset, refine_yaw
+from .config import ReconstructConfig
+from .posterior import PriorTensors, component_posteriors, residual_correction
+from .robust import body_size, point_log_likelihood
+
+
+@dataclass
+class Hypotheses:
+    """``H`` camera hypotheses for each of ``N`` snippets (``P = L * J`` points).
+
+    Attributes:
+        theta, scale: ``(N, H)`` yaw (radians) and pixels per metre.
+        offset: ``(N, H, 2)`` image translation, pixels.
+        component: ``(N, H)`` chosen component.
+        snippet: ``(N, H, P, 3)`` MAP snippet, metres, world canonical frame.
+        objective: ``(N, H)`` log-posterior (robust log-likelihood + log prior), nats.
+        inlier: ``(N, H, P)`` inlier probability of every point (0 where missing).
+        responsibilities: ``(N, H, K)`` posterior component probabilities.
+        chol: ``(N, H, r, r)`` posterior-precision Cholesky factor of the chosen component.
+    """
+
+    theta: torch.Tensor
+    scale: torch.Tensor
+    offset: torch.Tensor
+    component: torch.Tensor
+    snippet: torch.Tensor
+    objective: torch.Tensor
+    inlier: torch.Tensor
+    responsibilities: torch.Tensor
+    chol: torch.Tensor
+
+
+def _chunks(n: int, size: int):
+    for s in range(0, n, size):
+        yield slice(s, min(n, s + size))
+
+
+def _posteriors(pt, comps, y, w, theta, scale, offset, cfg, chunk):
+    """:func:`component_posteriors` in chunks over the batch, concatenated."""
+    parts = [component_posteriors(pt, comps[c], y[c], w[c], theta[c], scale[c], offset[c], cfg.sigma,
+                                  cfg.pitch, cfg.roll) for c in _chunks(y.shape[0], chunk)]
+    return tuple(torch.cat([getattr(p, f) for p in parts])
+                 for f in ("coeff", "chol", "log_evidence", "snippet", "leftover"))
+
+
+def _robust_weights(x, y, mask, theta, scale, offset, cfg, out_std, extra_var=None):
+    resid = y - project(x, theta, scale, offset, cfg.pitch, cfg.roll)
+    ll, p_in = point_log_likelihood(resid, cfg.sigma, cfg.outlier_rate if cfg.robust else 0.0,
+                                    out_std if cfg.robust else None, extra_var)
+    return torch.where(mask, ll, torch.zeros_like(ll)), torch.where(mask, p_in, torch.zeros_like(p_in))
+
+
+def objective(prior, x, y, mask, theta, scale, offset, cfg, out_std):
+    """Log-posterior of eq. (2) with the robust likelihood at snippets ``x``: ``(B,)`` nats.
+
+    Used by the autograd refinement, where ``x`` is free in all ``D`` dimensions.
+    """
+    ll, _ = _robust_weights(x, y, mask, theta, scale, offset, cfg, out_std)
+    return ll.sum(-1) + prior.log_prob(x.reshape(x.shape[0], -1).to(prior.means.dtype)).to(ll.dtype)
+
+
+def em_score(log_post: torch.Tensor, w: torch.Tensor, mask: torch.Tensor, resid: torch.Tensor,
+             cfg: ReconstructConfig, out_std: torch.Tensor) -> torch.Tensor:
+    """Score of a hypothesis after EM, ``(B,)`` nats: the component's log-evidence of the
+    inliers (with the leftover variance integrated out) plus the outlier process's share.
+
+    Args:
+        log_post: ``(B,)`` ``log pi_j + log p(y | j, camera)`` under the inlier weights ``w``.
+        w, mask: ``(B, P)``; resid: ``(B, P, 2)`` image residuals of the MAP snippet.
+    """
+    if not cfg.robust or cfg.outlier_rate <= 0:
+        return log_post
+    so = out_std[:, None]
+    log_out = math.log(cfg.outlier_rate) - 0.5 * (resid * resid).sum(-1) / so ** 2 - torch.log(2 * math.pi * so ** 2)
+    extra = (1 - w) * log_out + w * math.log1p(-cfg.outlier_rate)
+    return log_post + torch.where(mask, extra, torch.zeros_like(extra)).sum(-1)
+
+
+def _distinct_best(theta: torch.Tensor, score: torch.Tensor, keep: int, min_gap: float = 0.35):
+    """Indices ``(N, keep)`` of the best-scoring hypotheses whose yaws differ by > ``min_gap``."""
+    order = score.argsort(1, descending=True)
+    N, H = score.shape
+    chosen = torch.zeros(N, keep, dtype=torch.long)
+    for n in range(N):
+        picked: list[int] = []
+        for h in order[n].tolist():
+            d = [abs(math.remainder(float(theta[n, h] - theta[n, k]), 2 * math.pi)) for k in picked]
+            if all(v > min_gap for v in d):
+                picked.append(h)
+            if len(picked) == keep:
+                break
+        while len(picked) < keep:  # fewer distinct yaws than asked: repeat the best
+            picked.append(picked[0])
+        chosen[n] = torch.tensor(picked)
+    return chosen
+
+
+def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
+                   cfg: ReconstructConfig, chunk: int = 24) -> Hypotheses:
+    """MAP snippets with their cameras for every window.
+
+    Args:
+        prior: the :class:`~motionprior.SnippetPrior`.
+        pt: its :class:`PriorTensors`.
+        y: ``(N, P, 2)`` pixels; mask: ``(N, P)`` bool, observed points.
+        cfg: options.
+
+    Returns:
+        :class:`Hypotheses` with ``cfg.keep_hypotheses`` per snippet.
+    """
+    dt = pt.means.dtype
+    N, P, _ = y.shape
+    H = cfg.num_yaw_starts
+    K = pt.means.shape[0]
+    y = torch.where(mask[..., None], y.to(dt), torch.zeros_like(y, dtype=dt))
+    yb, mb = y.repeat_interleave(H, 0), mask.repeat_interleave(H, 0)          # (B, P, ...)
+    theta = (torch.arange(H, dtype=dt) * (2 * math.pi / H)).repeat(N)
+    out_std = cfg.outlier_sigma * body_size(yb, mb)
+    x0 = (pt.log_weights.exp()[:, None, None] * pt.means).sum(0).expand(N * H, P, 3)
+    q0 = project(x0, theta, torch.ones_like(theta), torch.zeros(N * H, 2, dtype=dt), cfg.pitch, cfg.roll)
+    scale, offset = fit_scale_offset(q0, yb, mb.to(dt))
+    w = mb.to(dt)
+    all_comps = torch.arange(K).expand(N * H, K)
+    comps = all_comps
+    half = 0.4
+    x = x0
+    ar = torch.arange(N * H)
+    extra = None
+    for it in range(cfg.em_iters):
+        if cfg.closed_form:
+            coeff, chol, log_ev, snip, left = _posteriors(pt, comps, yb, w, theta, scale, offset, cfg, chunk)
+            log_post = pt.log_weights[comps] + log_ev
+            if it == 0:
+                top = log_post.topk(min(cfg.top_components, K), dim=1).indices
+                comps = comps.gather(1, top)
+                log_post, snip, left = log_post.gather(1, top), snip[ar[:, None], top], left[ar[:, None], top]
+            best = log_post.argmax(1)
+            x, extra = snip[ar, best], left[ar, best]
+        theta, scale, offset = refine_yaw(x, yb, w if it else mb.to(dt), theta, half, pitch=cfg.pitch, roll=cfg.roll)
+        half *= 0.6
+        _, p_in = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, extra)
+        w = p_in if cfg.robust else mb.to(dt)
+    # final E-step under the final camera and weights
+    coeff, chol, log_ev, snip, left = _posteriors(pt, comps, yb, w, theta, scale, offset, cfg, chunk)
+    log_post = pt.log_weights[comps] + log_ev
+    best = log_post.argmax(1)
+    x, comp, chol = snip[ar, best], comps[ar, best], chol[ar, best]
+    resid = yb - project(x, theta, scale, offset, cfg.pitch, cfg.roll)
+    obj = em_score(log_post[ar, best], w, mb, resid, cfg, out_std)
+    x = residual_correction(pt, comp, x, yb, w, theta, scale, offset, cfg.sigma, cfg.pitch, cfg.roll)
+    full_resp = torch.zeros(N * H, K, dtype=dt)
+    full_resp.scatter_(1, comps, torch.softmax(log_post, 1))
+    inlier = w
+    shape = lambda t: t.reshape(N, H, *t.shape[1:])
+    keep = _distinct_best(shape(theta), shape(obj), min(cfg.keep_hypotheses, H))
+    pick = lambda t: shape(t)[torch.arange(N)[:, None], keep]
+    return Hypotheses(pick(theta), pick(scale), pick(offset), pick(comp), pick(x), pick(obj),
+                      pick(inlier), pick(full_resp), pick(chol))

@@ -1,0 +1,194 @@
+"""reconstruct(): the closed-form posterior, robustness, stitching, and input checks."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from motionprior import MotionPriorError, PriorConfig, SnippetLayout, SnippetPrior, snippets_from_motions
+from motionprior.camera import project, to_camera
+from motionprior.datasets import split_by_subject
+from motionprior.metrics import p_mpjpe
+from motionprior.reconstruct import ReconstructConfig, reconstruct
+from motionprior.reconstruct.posterior import PriorTensors, component_posteriors, residual_correction
+from motionprior.reconstruct.stitch import blend
+from motionprior.synth import generate_dataset, generate_motion
+
+F64 = torch.float64
+
+
+@pytest.fixture(scope="module")
+def synth():
+    motions = generate_dataset(num_subjects=8, motions_per_subject=5, num_frames=90, seed=1)
+    split = split_by_subject(motions, val_fraction=0.25)
+    x = snippets_from_motions(split.train, 11, 2, mirror=True)
+    prior = SnippetPrior(PriorConfig(num_components=8, rank=20, kmeans_restarts=1), SnippetLayout()).fit(x)
+    return prior, x, split
+
+
+def _render(joints, theta=0.7, scale=150.0):
+    X = torch.as_tensor(joints, dtype=F64)
+    th = torch.tensor(theta, dtype=F64)
+    y = project(X, th, torch.tensor(scale, dtype=F64), torch.tensor([320.0, 240.0], dtype=F64))
+    return y, to_camera(X, th)
+
+
+def test_training_snippet_with_true_camera_has_near_zero_error(synth):
+    _, x, _ = synth
+    # a prior whose clusters are spanned by their members (rank >= cluster size - 1), so any
+    # training snippet lies in its component's subspace
+    few = x[::40][:40].double()
+    prior = SnippetPrior(PriorConfig(num_components=2, rank=40, kmeans_restarts=1), SnippetLayout()).fit(few)
+    pt = PriorTensors.from_prior(prior)
+    theta, s, v = torch.tensor([0.4], dtype=F64), torch.tensor([150.0], dtype=F64), torch.tensor([[300.0, 200.0]], dtype=F64)
+    for i in (0, 17, 33):
+        X = few[i].reshape(1, 220, 3)
+        j = int(prior.predict(few[i : i + 1]))
+        y = project(X, theta, s, v)
+        w = torch.ones(1, 220, dtype=F64)
+        post = component_posteriors(pt, torch.tensor([[j]]), y, w, theta, s, v, sigma=0.1)
+        xr = residual_correction(pt, torch.tensor([j]), post.snippet[:, 0], y, w, theta, s, v, sigma=0.1)
+        err = (xr[0] - X[0]).norm(dim=-1).mean()
+        assert float(err) < 0.005, float(err)  # metres: depth restored too
+
+
+def test_closed_form_posterior_equals_brute_force(synth):
+    prior, x, _ = synth
+    pt = PriorTensors.from_prior(prior)
+    X = x[5:6].double().reshape(1, 220, 3)
+    theta, s, v = torch.tensor([1.0], dtype=F64), torch.tensor([120.0], dtype=F64), torch.tensor([[10.0, 5.0]], dtype=F64)
+    y = project(X, theta, s, v) + 0.5 * torch.randn(1, 220, 2, generator=torch.Generator().manual_seed(0), dtype=F64)
+    w = torch.ones(1, 220, dtype=F64)
+    j = 2
+    post = component_posteriors(pt, torch.tensor([[j]]), y, w, theta, s, v, sigma=1.5)
+    # brute force: minimise the same negative log-posterior over the coefficients with LBFGS
+    M, mu, lam = pt.basis[j], pt.means[j], pt.variances[j]
+    from motionprior.camera import projection_matrix
+    Pm = projection_matrix(theta, s)[0]
+    Pu = projection_matrix(theta, torch.ones(1, dtype=F64))[0]
+    g = torch.einsum("ik,pkl,il->pi", Pu, pt.point_cov, Pu) * s[0] ** 2
+    Bm = torch.einsum("ik,pkr->pir", Pm, M)
+    var = 1.5 ** 2 + (pt.noise_var[j] * (g - (Bm * Bm).sum(-1))).clamp_min(0)
+    a = torch.zeros(M.shape[-1], dtype=F64, requires_grad=True)
+    opt = torch.optim.LBFGS([a], max_iter=500, tolerance_grad=1e-12, tolerance_change=1e-14, line_search_fn="strong_wolfe")
+
+    def closure():
+        opt.zero_grad()
+        pred = (mu + M @ a) @ Pm.T + v[0]
+        loss = 0.5 * (((y[0] - pred) ** 2) / var).sum() + 0.5 * (a * a / lam).sum()
+        loss.backward()
+        return loss
+
+    opt.step(closure)
+    torch.testing.assert_close(post.coeff[0, 0], a.detach(), atol=1e-5, rtol=1e-5)
+
+
+def test_gradients_of_the_posterior_are_finite(synth):
+    prior, x, _ = synth
+    pt = PriorTensors.from_prior(prior)
+    X = x[:2].double().reshape(2, 220, 3)
+    theta = torch.tensor([0.3, 2.0], dtype=F64, requires_grad=True)
+    s = torch.tensor([100.0, 150.0], dtype=F64, requires_grad=True)
+    v = torch.zeros(2, 2, dtype=F64, requires_grad=True)
+    y = project(X, theta.detach(), s.detach(), v.detach())
+    post = component_posteriors(pt, torch.arange(8).expand(2, 8), y, torch.ones(2, 220, dtype=F64), theta, s, v, 2.0)
+    post.log_evidence.sum().backward()
+    for t in (theta, s, v):
+        assert torch.isfinite(t.grad).all() and t.grad.abs().sum() > 0
+
+
+@pytest.fixture(scope="module")
+def walk(synth):
+    m = generate_motion("walk", rng=np.random.default_rng(11), num_frames=40)
+    return _render(m.joints)
+
+
+def test_reconstruct_beats_flat_without_flips(synth, walk):
+    prior, _, _ = synth
+    y, true_cam = walk
+    res = reconstruct(y, prior, ground_contact=False)
+    assert res.joints3d.shape == (40, 20, 3) and res.joint_std.shape == (40, 20)
+    flat = torch.cat([true_cam[..., :2], torch.zeros_like(true_cam[..., :1])], -1)
+    ours = float(p_mpjpe(res.joints3d.double(), true_cam))
+    assert ours < 0.6 * float(p_mpjpe(flat, true_cam)), ours
+    # x, y in the camera frame come from the image, x_c = u / s (image origin on the optical axis),
+    # up to the scale that orthography cannot tell from body size
+    true_xy = true_cam[..., :2] + torch.tensor([320.0, 240.0], dtype=F64) / 150.0
+    ours_xy = res.joints3d[..., :2].double()
+    k = (ours_xy * true_xy).sum() / (ours_xy * ours_xy).sum()
+    assert float((k * ours_xy - true_xy).norm(dim=-1).mean()) < 0.03
+    assert res.responsibilities.shape[1] == prior.num_components
+    torch.testing.assert_close(res.responsibilities.sum(1), torch.ones(len(res.theta), dtype=F64))
+
+
+def test_missing_points_ignore_their_values(synth, walk):
+    prior, _, _ = synth
+    y, _ = walk
+    conf = torch.ones(40, 20)
+    conf[5:15, 6] = 0.0
+    conf[20:30, 13] = 0.0
+    a = reconstruct(y, prior, confidence=conf, ground_contact=False)
+    garbage = y.clone()
+    garbage[conf == 0] = 1e6
+    b = reconstruct(garbage, prior, confidence=conf, ground_contact=False)
+    nan = y.clone()
+    nan[conf == 0] = float("nan")
+    c = reconstruct(nan, prior, ground_contact=False)
+    torch.testing.assert_close(a.joints3d, b.joints3d)
+    torch.testing.assert_close(a.joints3d, c.joints3d)
+    assert (a.inlier_prob[conf == 0] == 0).all()
+
+
+def test_outlier_point_gets_low_inlier_probability(synth, walk):
+    prior, _, _ = synth
+    y, _ = walk
+    bad = y.clone()
+    bad[20, 10] += torch.tensor([80.0, -60.0], dtype=F64)
+    res = reconstruct(bad, prior, ground_contact=False)
+    assert float(res.inlier_prob[20, 10]) < 0.2
+    assert float(res.inlier_prob[20].median()) > 0.8
+    clean = reconstruct(bad, prior, ground_contact=False, robust=False)
+    truth = reconstruct(y, prior, ground_contact=False)
+    d_robust = (res.joints3d[18:23] - truth.joints3d[18:23]).norm(dim=-1).mean()
+    d_plain = (clean.joints3d[18:23] - truth.joints3d[18:23]).norm(dim=-1).mean()
+    assert d_robust < d_plain
+
+
+def test_stitching_is_exact_on_identical_overlaps():
+    g = torch.Generator().manual_seed(0)
+    seq = torch.randn(30, 20, 3, generator=g, dtype=F64)
+    starts = torch.tensor([0, 5, 10, 15, 19])
+    windows = torch.stack([seq[s : s + 11] for s in starts.tolist()])
+    out, var = blend(windows, starts, 30, torch.zeros(5, 11, 20, dtype=F64))
+    torch.testing.assert_close(out, seq)
+    torch.testing.assert_close(var, torch.zeros(30, 20, dtype=F64))
+
+
+def test_short_sequences_are_reconstructed(synth, walk):
+    prior, _, _ = synth
+    y, true_cam = walk
+    res = reconstruct(y[:4], prior, ground_contact=False)
+    assert res.joints3d.shape == (4, 20, 3) and torch.isfinite(res.joints3d).all()
+    one = reconstruct(y[:1], prior, ground_contact=False)
+    assert one.joints3d.shape == (1, 20, 3)
+
+
+def test_bad_input_errors(synth, walk):
+    prior, _, _ = synth
+    y, _ = walk
+    with pytest.raises(MotionPriorError, match=r"\(T, 20, 2\)"):
+        reconstruct(y[:, :19], prior)
+    with pytest.raises(MotionPriorError, match="every 2D point is missing"):
+        reconstruct(torch.full((12, 20, 2), float("nan")), prior)
+    with pytest.raises(MotionPriorError, match="confidence must be finite"):
+        conf = torch.ones(40, 20)
+        conf[0, 0] = float("nan")
+        reconstruct(y, prior, confidence=conf)
+    with pytest.raises(MotionPriorError, match=r"confidence must have shape"):
+        reconstruct(y, prior, confidence=torch.ones(40, 19))
+    other = SnippetPrior(PriorConfig(num_components=2, rank=2), SnippetLayout(11, 30.0, tuple(f"j{i}" for i in range(20))))
+    with pytest.raises(MotionPriorError, match="not motionprior's 20 body points"):
+        reconstruct(y, other)
+    with pytest.raises(MotionPriorError, match="sigma"):
+        ReconstructConfig(sigma=0.0)
