@@ -12,8 +12,17 @@ PRIMARY = sorted(p.stem for p in CONFIGS.glob("*.yaml"))
 
 
 def test_groups_exist():
-    assert {"data", "prior", "logger"} <= set(GROUPS)
+    assert {"data", "prior", "logger", "reconstruct"} <= set(GROUPS)
     assert "fit_prior" in PRIMARY
+
+
+@pytest.mark.parametrize("option", GROUPS["reconstruct"])
+def test_reconstruct_configs_build_the_dataclass(option):
+    from motionprior.reconstruct import ReconstructConfig
+
+    with initialize_config_dir(config_dir=str(CONFIGS / "reconstruct"), version_base="1.3"):
+        cfg = compose(config_name=option)
+    ReconstructConfig(**OmegaConf.to_container(cfg, resolve=True))
 
 
 @pytest.mark.parametrize("primary", PRIMARY)

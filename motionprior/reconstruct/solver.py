@@ -11,6 +11,7 @@ from ..camera import project
 from .camera_fit import fit_scale_offset, refine_yaw
 from .config import ReconstructConfig
 from .posterior import PriorTensors, component_posteriors, residual_correction
+from .refine import refine_map
 from .robust import body_size, point_log_likelihood
 
 
@@ -130,22 +131,29 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     q0 = project(x0, theta, torch.ones_like(theta), torch.zeros(N * H, 2, dtype=dt), cfg.pitch, cfg.roll)
     scale, offset = fit_scale_offset(q0, yb, mb.to(dt))
     w = mb.to(dt)
-    all_comps = torch.arange(K).expand(N * H, K)
-    comps = all_comps
+    comps = torch.arange(K).expand(N * H, K)
     half = 0.4
     x = x0
     ar = torch.arange(N * H)
+    if not cfg.closed_form:  # the autograd-only ablation: from the mean snippet at every start
+        x, theta, scale, offset, obj = refine_map(prior, x0, theta, scale, offset, yb, mb, out_std, cfg,
+                                                  cfg.refine_steps)
+        _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)
+        resp = prior.responsibilities(x.reshape(N * H, -1).to(prior.means.dtype)).to(dt)
+        comp = resp.argmax(1)
+        eye = torch.eye(pt.variances.shape[1], dtype=dt)
+        chol = (eye / pt.variances[comp].sqrt()[:, :, None]).tril()  # prior-only uncertainty
+        return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp, chol)
     extra = None
     for it in range(cfg.em_iters):
-        if cfg.closed_form:
-            coeff, chol, log_ev, snip, left = _posteriors(pt, comps, yb, w, theta, scale, offset, cfg, chunk)
-            log_post = pt.log_weights[comps] + log_ev
-            if it == 0:
-                top = log_post.topk(min(cfg.top_components, K), dim=1).indices
-                comps = comps.gather(1, top)
-                log_post, snip, left = log_post.gather(1, top), snip[ar[:, None], top], left[ar[:, None], top]
-            best = log_post.argmax(1)
-            x, extra = snip[ar, best], left[ar, best]
+        coeff, chol, log_ev, snip, left = _posteriors(pt, comps, yb, w, theta, scale, offset, cfg, chunk)
+        log_post = pt.log_weights[comps] + log_ev
+        if it == 0:
+            top = log_post.topk(min(cfg.top_components, K), dim=1).indices
+            comps = comps.gather(1, top)
+            log_post, snip, left = log_post.gather(1, top), snip[ar[:, None], top], left[ar[:, None], top]
+        best = log_post.argmax(1)
+        x, extra = snip[ar, best], left[ar, best]
         theta, scale, offset = refine_yaw(x, yb, w if it else mb.to(dt), theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
         _, p_in = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, extra)
@@ -157,12 +165,22 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     x, comp, chol = snip[ar, best], comps[ar, best], chol[ar, best]
     resid = yb - project(x, theta, scale, offset, cfg.pitch, cfg.roll)
     obj = em_score(log_post[ar, best], w, mb, resid, cfg, out_std)
-    x = residual_correction(pt, comp, x, yb, w, theta, scale, offset, cfg.sigma, cfg.pitch, cfg.roll)
     full_resp = torch.zeros(N * H, K, dtype=dt)
     full_resp.scatter_(1, comps, torch.softmax(log_post, 1))
     inlier = w
+    if cfg.refine_steps:  # from the subspace MAP, which the exact prior density rates sanely
+        x, theta, scale, offset, obj = refine_map(prior, x, theta, scale, offset, yb, mb, out_std, cfg,
+                                                  cfg.refine_steps)
+        _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)
+    else:
+        x = residual_correction(pt, comp, x, yb, w, theta, scale, offset, cfg.sigma, cfg.pitch, cfg.roll)
+    return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, full_resp, chol)
+
+
+def _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp, chol) -> Hypotheses:
+    """The best distinct hypotheses of every snippet."""
     shape = lambda t: t.reshape(N, H, *t.shape[1:])
     keep = _distinct_best(shape(theta), shape(obj), min(cfg.keep_hypotheses, H))
     pick = lambda t: shape(t)[torch.arange(N)[:, None], keep]
     return Hypotheses(pick(theta), pick(scale), pick(offset), pick(comp), pick(x), pick(obj),
-                      pick(inlier), pick(full_resp), pick(chol))
+                      pick(inlier), pick(resp), pick(chol))

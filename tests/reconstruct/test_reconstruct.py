@@ -192,3 +192,28 @@ def test_bad_input_errors(synth, walk):
         reconstruct(y, other)
     with pytest.raises(MotionPriorError, match="sigma"):
         ReconstructConfig(sigma=0.0)
+
+
+def test_autograd_refinement_raises_the_objective(synth, walk):
+    from motionprior.reconstruct.refine import refine_map
+    from motionprior.reconstruct.solver import objective
+
+    prior, _, _ = synth
+    y, _ = walk
+    pt = PriorTensors.from_prior(prior)
+    yb = y[:11].reshape(1, 220, 2)
+    mask = torch.ones(1, 220, dtype=torch.bool)
+    x0 = (pt.log_weights.exp()[:, None, None] * pt.means).sum(0)[None]
+    cfg = ReconstructConfig(refine_steps=40)
+    theta, s, v = torch.tensor([2.5], dtype=F64), torch.tensor([140.0], dtype=F64), yb.mean(1)
+    out_std = torch.tensor([300.0], dtype=F64)
+    before = objective(prior, x0, yb, mask, theta, s, v, cfg, out_std)
+    *_, after = refine_map(prior, x0, theta, s, v, yb, mask, out_std, cfg, 40)
+    assert torch.isfinite(after).all() and float(after) > float(before) + 100.0
+
+
+def test_autograd_only_ablation_runs(synth, walk):
+    prior, _, _ = synth
+    y, true_cam = walk
+    res = reconstruct(y[:15], prior, closed_form=False, refine_steps=20, ground_contact=False)
+    assert res.joints3d.shape == (15, 20, 3) and torch.isfinite(res.joints3d).all()
