@@ -8,6 +8,7 @@ from .errors import CheckpointError, MotionFormatError, MotionPriorError, RigErr
 from .io import load_motion
 from .motion import DEFAULT_FPS, Motion
 from .prior import PriorConfig, SnippetPrior
+from .reconstruct import Reconstruction, ReconstructConfig, reconstruct
 from .skeleton import BONES, JOINT_NAMES, LR_SWAP, PARENTS, RIGID_BONES
 from .snippets import SnippetLayout, make_snippets, mirror_snippets, snippets_from_motions
 
@@ -16,6 +17,6 @@ __version__ = "0.1.0"
 __all__ = [
     "BONES", "CheckpointError", "DEFAULT_FPS", "JOINT_NAMES", "LR_SWAP", "Motion",
     "MotionFormatError", "MotionPriorError", "PARENTS", "PriorConfig", "RIGID_BONES",
-    "RigError", "SnippetLayout", "SnippetPrior", "load_motion", "make_snippets",
-    "mirror_snippets", "snippets_from_motions",
+    "Reconstruction", "ReconstructConfig", "RigError", "SnippetLayout", "SnippetPrior",
+    "load_motion", "make_snippets", "mirror_snippets", "reconstruct", "snippets_from_motions",
 ]
