@@ -26,8 +26,9 @@ from motionprior.prior import PriorConfig, SnippetPrior
 from motionprior.snippets import SnippetLayout, snippets_from_motions
 
 
-def _ours(x_train, x_val, K, rank, floor, em_iters=0, whiten=True):
-    cfg = PriorConfig(num_components=K, rank=rank, var_floor=floor, em_iters=em_iters, whiten=whiten)
+def _ours(x_train, x_val, K, rank, floor, em_iters=0, whiten=True, points_per_direction=None):
+    extra = {} if points_per_direction is None else {"points_per_direction": points_per_direction}
+    cfg = PriorConfig(num_components=K, rank=rank, var_floor=floor, em_iters=em_iters, whiten=whiten, **extra)
     t0 = time.perf_counter()
     prior = SnippetPrior(cfg, SnippetLayout()).fit(x_train)
     sec = time.perf_counter() - t0
@@ -45,6 +46,13 @@ def _sklearn(x_train, x_val, K, cov, floor, max_iter, seed):
     return sec, float(gm.score(x_val.double().numpy())) / x_val.shape[1], gm.n_iter_
 
 
+def _print_rows(rows, K) -> None:
+    for name, n, sec, ll, speed in rows:
+        sp = f"{speed:.1f}x" if speed is not None else ""
+        print(f"{name:<42}{K:>4}{n:>9}{sec:>9.2f}{ll:>17.3f}{sp:>10}", flush=True)
+    print()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--components", type=int, nargs="+", default=[8, 32, 64])
@@ -56,6 +64,7 @@ def main() -> None:
                     help="reg_covar values of the full-covariance rows")
     ap.add_argument("--em-iters", type=int, default=5, help="EM iterations of the 'ours+EM' rows")
     ap.add_argument("--skip-full-sklearn", action="store_true")
+    ap.add_argument("--ours-only", action="store_true", help="only the SnippetPrior rows")
     args = ap.parse_args()
     root = os.environ.get("MOTIONPRIOR_DATA")
     if not root:
@@ -84,18 +93,18 @@ def main() -> None:
         rows.append((f"SnippetPrior + {args.em_iters} EM iters (all)", x_train.shape[0], s_em, ll_em, None))
         s_sub, ll_sub = _ours(sub, x_val, K, args.rank, args.var_floor)
         rows.append(("SnippetPrior k-means+SVD (subset)", sub.shape[0], s_sub, ll_sub, None))
-        s_iso, ll_iso = _ours(sub, x_val, K, args.rank, 1e-4, whiten=False)
+        s_iso, ll_iso = _ours(sub, x_val, K, args.rank, 1e-4, whiten=False, points_per_direction=0)
         rows.append(("paper, isotropic, floor 1e-4 (subset)", sub.shape[0], s_iso, ll_iso, None))
+        if args.ours_only:
+            _print_rows(rows, K)
+            continue
         if not args.skip_full_sklearn:
             for reg in args.sklearn_reg:
                 s, ll, it = _sklearn(sub, x_val, K, "full", reg, args.sklearn_max_iter, 0)
                 rows.append((f"sklearn full reg {reg:g} ({it} it, subset)", sub.shape[0], s, ll, s / s_sub))
         s, ll, it = _sklearn(sub, x_val, K, "diag", args.var_floor, args.sklearn_max_iter, 0)
         rows.append((f"sklearn diag ({it} it, subset)", sub.shape[0], s, ll, s / s_sub))
-        for name, n, sec, ll, speed in rows:
-            sp = f"{speed:.1f}x" if speed is not None else ""
-            print(f"{name:<42}{K:>4}{n:>9}{sec:>9.2f}{ll:>17.3f}{sp:>10}", flush=True)
-        print()
+        _print_rows(rows, K)
     print("speed-up = sklearn fit seconds / SnippetPrior fit seconds on the same subset")
 
 

@@ -39,7 +39,8 @@ class FitReport:
     seconds: dict[str, float] = field(default_factory=dict)
 
 
-def weighted_pca(x: torch.Tensor, weights: torch.Tensor | None, rank: int, var_floor: float):
+def weighted_pca(x: torch.Tensor, weights: torch.Tensor | None, rank: int, var_floor: float,
+                 points_per_direction: float = 0.0):
     """Mean and top-``rank`` principal directions of weighted points, in float64.
 
     Args:
@@ -47,6 +48,8 @@ def weighted_pca(x: torch.Tensor, weights: torch.Tensor | None, rank: int, var_f
         weights: ``(n,)`` non-negative weights, or ``None`` for all ones.
         rank: directions to keep; fewer exist when ``n - 1 < rank`` (the rest are zero-padded).
         var_floor: smallest variance returned.
+        points_per_direction: keep at most ``n_eff / points_per_direction`` directions (0 = no
+            cap), since a small cluster's minor directions are noise that held-out data pays for.
 
     Returns:
         ``(mean (D,), basis (D, rank), variances (rank,), noise_var (), singular_values (rank,))``
@@ -66,6 +69,8 @@ def weighted_pca(x: torch.Tensor, weights: torch.Tensor | None, rank: int, var_f
         sv2, vecs = s * s, vh.T
     var_all = sv2 / total
     k = min(rank, max(int(n) - 1, 0), D)
+    if points_per_direction > 0:
+        k = min(k, int(float(total) / points_per_direction))
     trace = float(var_all.sum())
     kept = var_all[:k]
     noise = max((trace - float(kept.sum())) / max(D - k, 1), var_floor)
@@ -96,7 +101,7 @@ def whitening(x: torch.Tensor, var_floor: float) -> tuple[torch.Tensor, torch.Te
 WHITENED_VAR_FLOOR = 1e-6
 
 
-def _params_from_labels(x, labels, K, rank, var_floor):
+def _params_from_labels(x, labels, K, rank, var_floor, points_per_direction=0.0):
     D = x.shape[1]
     means = torch.zeros(K, D, dtype=torch.float64)
     bases = torch.zeros(K, D, rank, dtype=torch.float64)
@@ -106,7 +111,8 @@ def _params_from_labels(x, labels, K, rank, var_floor):
     counts = torch.bincount(labels, minlength=K)
     for j in range(K):
         members = x[labels == j]
-        means[j], bases[j], variances[j], noise[j], svals[j] = weighted_pca(members, None, rank, var_floor)
+        means[j], bases[j], variances[j], noise[j], svals[j] = weighted_pca(
+            members, None, rank, var_floor, points_per_direction)
     log_weights = (counts.double() / counts.sum()).log()
     return dict(means=means, bases=bases, variances=variances, noise_var=noise,
                 log_weights=log_weights, counts=counts.double()), svals
@@ -148,7 +154,7 @@ def fit_mixture(x: torch.Tensor, config, progress: Progress | None = None,
         W = W_inv = torch.eye(x.shape[1], dtype=torch.float64)
         floor = config.var_floor
         xw = x
-    params, svals = _params_from_labels(xw, km.labels, K, rank, floor)
+    params, svals = _params_from_labels(xw, km.labels, K, rank, floor, config.points_per_direction)
     params.update(whitener=W, unwhitener=W_inv, var_floor=floor)
     report_seconds["svd"] = time.perf_counter() - t0
     report = FitReport(cluster_sizes=params["counts"].long().tolist(), singular_values=svals.float(),
@@ -166,7 +172,7 @@ def fit_mixture(x: torch.Tensor, config, progress: Progress | None = None,
             if x_val is not None and len(x_val):
                 report.em_val_log_likelihood.append(work.score(x_val.to(torch.float64)))
             resp = torch.softmax(joint, 1)
-            params.update(_m_step(xw, resp, rank, floor, config.em_prune))
+            params.update(_m_step(xw, resp, rank, floor, config.em_prune, config.points_per_direction))
             work.set_parameters(**params)
         report.em_log_likelihood.append(work.score(x.to(torch.float64)))
         if x_val is not None and len(x_val):
@@ -185,7 +191,7 @@ def _generic_prior(config, D):
     return SnippetPrior(config, SnippetLayout(length=1, fps=1.0, joint_names=tuple(str(i) for i in range(D // 3))))
 
 
-def _m_step(x, resp, rank, var_floor, prune):
+def _m_step(x, resp, rank, var_floor, prune, points_per_direction=0.0):
     K = resp.shape[1]
     D = x.shape[1]
     means = torch.zeros(K, D, dtype=torch.float64)
@@ -197,7 +203,8 @@ def _m_step(x, resp, rank, var_floor, prune):
         keep = resp[:, j] > prune
         if int(keep.sum()) == 0:  # a component that lost all mass keeps a tiny weight at its mean
             keep = resp[:, j] >= resp[:, j].max()
-        means[j], bases[j], variances[j], noise[j], _ = weighted_pca(x[keep], resp[keep, j], rank, var_floor)
+        means[j], bases[j], variances[j], noise[j], _ = weighted_pca(
+            x[keep], resp[keep, j], rank, var_floor, points_per_direction)
     nk = nk.clamp_min(1e-12)
     return dict(means=means, bases=bases, variances=variances, noise_var=noise,
                 log_weights=(nk / nk.sum()).log(), counts=nk)

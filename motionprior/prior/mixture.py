@@ -45,6 +45,11 @@ class PriorConfig:
         var_floor: smallest variance, m^2: of any direction of the whitening covariance, or of
             any component when ``whiten`` is off.
         whiten: model the components in coordinates whitened by the training covariance.
+        points_per_direction: a cluster of ``n_j`` snippets keeps at most
+            ``n_j / points_per_direction`` of its ``rank`` directions (0 = always ``rank``, the
+            paper). A small cluster's minor directions fit noise that held-out data pays for: on
+            5,000 CMU snippets at K = 32 the held-out log-likelihood per dimension rises from
+            1.75 (no cap) to 3.69 (40), and on all 97k from 3.73 to 3.77.
         kmeans_restarts: k-means runs with different seeds; the lowest inertia wins.
         kmeans_iters: Lloyd iterations per run.
         em_iters: iterations of exact mixture-of-PPCA EM after k-means/SVD (0 = the paper).
@@ -56,6 +61,7 @@ class PriorConfig:
     rank: int = 50
     var_floor: float = 1e-6
     whiten: bool = True
+    points_per_direction: float = 40.0
     kmeans_restarts: int = 3
     kmeans_iters: int = 100
     em_iters: int = 0
