@@ -198,3 +198,25 @@ def test_module_to_dtype_and_state_dict_buffers():
     assert prior.means.dtype == torch.float64
     f = prior.float()
     assert f.means.dtype == torch.float32 and torch.isfinite(f.log_prob(x[:5])).all()
+
+
+def test_rank_cap_protects_small_clusters_from_overfitting():
+    """With few members per cluster, minor directions are noise: capping the rank at
+    n_j / points_per_direction scores held-out data higher than always keeping ``rank``."""
+    g = torch.Generator().manual_seed(8)
+    D = 30
+    U, _ = torch.linalg.qr(torch.randn(D, 2, generator=g, dtype=torch.float64))
+
+    def draw(n):
+        return (torch.randn(n, 2, generator=g, dtype=torch.float64) * 2.0) @ U.T + \
+            0.1 * torch.randn(n, D, generator=g, dtype=torch.float64)
+
+    train, test = draw(120), draw(2000)
+    layout = SnippetLayout(length=1, fps=30.0, joint_names=tuple("abcdefghij"))
+    score = {}
+    for ppd in (0.0, 20.0):
+        cfg = PriorConfig(num_components=1, rank=25, var_floor=1e-6, whiten=False, points_per_direction=ppd)
+        prior = SnippetPrior(cfg, layout).fit(train.float())
+        score[ppd] = prior.score(test)
+        assert prior.fit_report_.singular_values[0].gt(0).sum() == (25 if ppd == 0 else 6)
+    assert score[20.0] > score[0.0] + 1.0, score  # measured: 19.7 against 17.4 nats
