@@ -1,0 +1,95 @@
+"""Held-out evaluation cases for lifting: motions rendered at random cameras, with the
+corruptions of issue 3's variants (clean, noise, missing runs, outliers, all three)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from .camera import project, to_camera
+from .errors import MotionPriorError
+from .motion import Motion
+
+#: Variant name -> (noise px, missing share, outlier share).
+VARIANTS: dict[str, tuple[float, float, float]] = {
+    "a_clean": (0.0, 0.0, 0.0),
+    "b_noise2px": (2.0, 0.0, 0.0),
+    "c_missing20": (0.0, 0.20, 0.0),
+    "d_outliers5": (0.0, 0.0, 0.05),
+    "e_all": (2.0, 0.20, 0.05),
+}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One rendered motion.
+
+    Attributes:
+        name: motion name and variant.
+        points2d: ``(T, J, 2)`` pixels, NaN where missing.
+        truth: ``(T, J, 3)`` metres, camera frame (x right, y down, z away), no translation.
+        theta: camera yaw, radians; scale: pixels per metre; offset: ``(2,)`` pixels.
+        outliers: ``(T, J)`` bool, points replaced by outliers.
+        fps: frames per second; contacts: ``(T, 2)`` true foot contacts or ``None``.
+    """
+
+    name: str
+    points2d: torch.Tensor
+    truth: torch.Tensor
+    theta: float
+    scale: float
+    offset: torch.Tensor
+    outliers: torch.Tensor
+    fps: float
+    contacts: torch.Tensor | None = None
+
+
+def missing_runs(T: int, J: int, share: float, rng: np.random.Generator, mean_run: int = 8) -> np.ndarray:
+    """``(T, J)`` bool mask with about ``share`` of points missing in runs of frames per joint."""
+    mask = np.zeros((T, J), bool)
+    target = int(round(share * T * J))
+    while mask.sum() < target:
+        j = rng.integers(J)
+        length = max(1, int(rng.exponential(mean_run)))
+        start = rng.integers(0, max(1, T - length + 1))
+        mask[start : start + length, j] = True
+    return mask
+
+
+def render_case(motion: Motion, variant: str, rng: np.random.Generator, *, scale_range=(100.0, 300.0),
+                image_size=(640, 480)) -> Case:
+    """Render ``motion`` with a random yaw in [0, 2 pi), scale and translation, then corrupt it.
+
+    Outliers are points moved uniformly within the 2D body box enlarged by half its size.
+    """
+    if variant not in VARIANTS:
+        raise MotionPriorError(f"unknown variant {variant!r}; expected one of {list(VARIANTS)}")
+    noise, miss, outl = VARIANTS[variant]
+    X = torch.as_tensor(motion.joints, dtype=torch.float64)
+    T, J, _ = X.shape
+    theta = float(rng.uniform(0.0, 2.0 * math.pi))
+    scale = float(rng.uniform(*scale_range))
+    th = torch.tensor(theta, dtype=torch.float64)
+    centred = X - X[:, :1].mean(0, keepdim=True) * torch.tensor([1.0, 0.0, 1.0], dtype=torch.float64)
+    offset = torch.tensor([image_size[0] / 2 + rng.uniform(-50, 50), image_size[1] / 2 + rng.uniform(-50, 50)],
+                          dtype=torch.float64)
+    pts = project(centred, th, torch.tensor(scale, dtype=torch.float64), offset)
+    if noise:
+        pts = pts + torch.as_tensor(rng.normal(scale=noise, size=pts.shape))
+    outliers = np.zeros((T, J), bool)
+    if outl:
+        outliers = rng.random((T, J)) < outl
+        lo, hi = pts.reshape(-1, 2).amin(0), pts.reshape(-1, 2).amax(0)
+        pad = 0.5 * (hi - lo)
+        fake = torch.as_tensor(rng.uniform(0, 1, size=(T, J, 2))) * (hi - lo + 2 * pad) + (lo - pad)
+        pts = torch.where(torch.as_tensor(outliers)[..., None], fake, pts)
+    if miss:
+        gone = missing_runs(T, J, miss, rng) & ~outliers
+        pts[torch.as_tensor(gone)] = float("nan")
+    contacts = motion.meta.get("contacts")
+    return Case(f"{motion.name}/{variant}", pts, to_camera(centred, th), theta, scale, offset,
+                torch.as_tensor(outliers), motion.fps,
+                None if contacts is None else torch.as_tensor(np.asarray(contacts), dtype=torch.bool))
