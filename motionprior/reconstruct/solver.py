@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import torch
 
@@ -145,7 +145,10 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         chol = (eye / pt.variances[comp].sqrt()[:, :, None]).tril()  # prior-only uncertainty
         return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp, chol)
     extra = None
+    final_cfg = cfg
     for it in range(cfg.em_iters):
+        # anneal the inlier noise: broad early, so that a wrong start or an outlier cannot lock in
+        cfg = replace(final_cfg, sigma=final_cfg.sigma * max(1.0, 8.0 * 0.5 ** it))
         coeff, chol, log_ev, snip, left = _posteriors(pt, comps, yb, w, theta, scale, offset, cfg, chunk)
         log_post = pt.log_weights[comps] + log_ev
         if it == 0:
@@ -158,6 +161,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         half *= 0.6
         _, p_in = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, extra)
         w = p_in if cfg.robust else mb.to(dt)
+    cfg = final_cfg
     # final E-step under the final camera and weights
     coeff, chol, log_ev, snip, left = _posteriors(pt, comps, yb, w, theta, scale, offset, cfg, chunk)
     log_post = pt.log_weights[comps] + log_ev

@@ -39,7 +39,8 @@ def test_training_snippet_with_true_camera_has_near_zero_error(synth):
     # a prior whose clusters are spanned by their members (rank >= cluster size - 1), so any
     # training snippet lies in its component's subspace
     few = x[::40][:40].double()
-    prior = SnippetPrior(PriorConfig(num_components=2, rank=40, kmeans_restarts=1), SnippetLayout()).fit(few)
+    cfg = PriorConfig(num_components=2, rank=40, kmeans_restarts=1, points_per_direction=0)
+    prior = SnippetPrior(cfg, SnippetLayout()).fit(few)
     pt = PriorTensors.from_prior(prior)
     theta, s, v = torch.tensor([0.4], dtype=F64), torch.tensor([150.0], dtype=F64), torch.tensor([[300.0, 200.0]], dtype=F64)
     for i in (0, 17, 33):
@@ -144,15 +145,18 @@ def test_outlier_point_gets_low_inlier_probability(synth, walk):
     prior, _, _ = synth
     y, _ = walk
     bad = y.clone()
-    bad[20, 10] += torch.tensor([80.0, -60.0], dtype=F64)
+    for t, j in ((20, 10), (21, 10), (22, 14), (23, 3)):
+        bad[t, j] += torch.tensor([80.0, -60.0], dtype=F64)
     res = reconstruct(bad, prior, ground_contact=False)
-    assert float(res.inlier_prob[20, 10]) < 0.2
+    assert float(res.inlier_prob[20, 10]) < 0.2 and float(res.inlier_prob[22, 14]) < 0.2
     assert float(res.inlier_prob[20].median()) > 0.8
-    clean = reconstruct(bad, prior, ground_contact=False, robust=False)
+    plain = reconstruct(bad, prior, ground_contact=False, robust=False)
     truth = reconstruct(y, prior, ground_contact=False)
-    d_robust = (res.joints3d[18:23] - truth.joints3d[18:23]).norm(dim=-1).mean()
-    d_plain = (clean.joints3d[18:23] - truth.joints3d[18:23]).norm(dim=-1).mean()
-    assert d_robust < d_plain
+    from motionprior.metrics import mpjpe
+
+    d_robust = mpjpe(res.joints3d[18:26], truth.joints3d[18:26])
+    d_plain = mpjpe(plain.joints3d[18:26], truth.joints3d[18:26])
+    assert d_robust < 0.8 * d_plain, (float(d_robust), float(d_plain))
 
 
 def test_stitching_is_exact_on_identical_overlaps():
