@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_write
 from .errors import MotionPriorError
 from .skeleton import BONES, JOINT_NAMES, LR_SWAP, NUM_JOINTS
 
@@ -100,10 +100,8 @@ class Motion:
         path = Path(path)
         if path.suffix != ".npz":
             raise MotionPriorError(f"Motion.save expects a .npz path; got {path}")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp.npz")
-        os.close(fd)
-        try:
+
+        def write(tmp: str) -> None:
             np.savez_compressed(
                 tmp,
                 format="motionprior.motion",
@@ -115,8 +113,5 @@ class Motion:
                 subject=np.array(self.subject),
                 name=np.array(self.name),
             )
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-        return path
+
+        return atomic_write(path, write, suffix=".tmp.npz")

@@ -47,7 +47,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,6 +54,7 @@ from pathlib import Path
 import torch
 from torch import nn
 
+from ..atomic import atomic_write
 from ..camera import project, to_camera
 from ..errors import CheckpointError, MotionPriorError
 from ..motion import Motion
@@ -184,18 +184,9 @@ class MLPLifter(nn.Module):
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the lifter to ``path`` atomically (a temporary file, then ``os.replace``)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-        os.close(fd)
-        try:
-            torch.save({"format": FORMAT, "version": FORMAT_VERSION, "config": self.config(),
-                        "state_dict": self.state_dict()}, tmp)
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-        return path
+        blob = {"format": FORMAT, "version": FORMAT_VERSION, "config": self.config(),
+                "state_dict": self.state_dict()}
+        return atomic_write(path, lambda tmp: torch.save(blob, tmp))
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "MLPLifter":

@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import torch
 from torch import nn
 
+from ..atomic import atomic_write
 from ..errors import CheckpointError, MotionPriorError
 from ..skeleton import JOINT_NAMES, PARENTS
 from ..snippets import SnippetLayout
@@ -282,17 +282,8 @@ class SnippetPrior(nn.Module):
 
     def save(self, path: str | os.PathLike, meta: dict | None = None) -> Path:
         """Write a checkpoint atomically (temp file, then rename)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        os.close(fd)
-        try:
-            torch.save(self.checkpoint(meta), tmp)
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-        return path
+        ckpt = self.checkpoint(meta)
+        return atomic_write(path, lambda tmp: torch.save(ckpt, tmp))
 
     @classmethod
     def load(cls, path: str | os.PathLike, map_location: str | torch.device = "cpu") -> "SnippetPrior":
