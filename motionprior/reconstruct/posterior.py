@@ -160,3 +160,88 @@ def residual_correction(pt: PriorTensors, comps: torch.Tensor, x: torch.Tensor, 
     S = S + noise[..., None, None] * torch.eye(2, dtype=dt)
     e = torch.einsum("bpki,bpi->bpk", cp, torch.linalg.solve(S, resid[..., None])[..., 0])
     return x + torch.where(w[..., None] > 0, e, torch.zeros_like(e))
+
+
+@dataclass(frozen=True)
+class PriorMoments:
+    """Sums over points of products of the prior's per-point tensors, for the fast E-step.
+
+    Attributes:
+        MM: ``(K, 3, 3, r, r)`` ``sum_p M_pk M_pl^T``.
+        Mmu: ``(K, 3, 3, r)`` ``sum_p M_pk mu_pl``.
+        mumu: ``(K, 3, 3)`` ``sum_p mu_pk mu_pl``.
+        G: ``(3, 3)`` ``sum_p G_pp``.
+    """
+
+    MM: torch.Tensor
+    Mmu: torch.Tensor
+    mumu: torch.Tensor
+    G: torch.Tensor
+
+    @classmethod
+    def from_tensors(cls, pt: PriorTensors) -> "PriorMoments":
+        M, mu = pt.basis, pt.means
+        return cls(torch.einsum("jpkr,jpls->jklrs", M, M), torch.einsum("jpkr,jpl->jklr", M, mu),
+                   torch.einsum("jpk,jpl->jkl", mu, mu), pt.point_cov.sum(0))
+
+
+def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask: torch.Tensor,
+                      theta, scale, offset, sigma: float, pitch: float = 0.0,
+                      roll: float = 0.0) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Fast E-step over all ``K`` components: :func:`component_posteriors` with one leftover
+    variance per (snippet, component), its mean over the observed points, so every sum over
+    points becomes a precomputed moment (minus the missing points' share).
+
+    Args:
+        y: ``(B, P, 2)``; mask: ``(B, P)`` bool (hard inliers); theta, scale ``(B,)``; offset ``(B, 2)``.
+
+    Returns:
+        ``(coeff (B, K, r), log_evidence (B, K), leftover (B, K))``, the leftover variance in
+        pixels^2.
+    """
+    dt = pt.means.dtype
+    y, m = y.to(dt), mask.to(dt)
+    Pu = projection_matrix(theta.to(dt), torch.ones_like(scale, dtype=dt), pitch, roll)   # (B, 2, 3)
+    s = scale.to(dt)
+    PtP = torch.einsum("bik,bil->bkl", Pu, Pu)                                           # (B, 3, 3)
+    missing = ~mask
+    # moments over the observed points: full moments minus the missing points' terms
+    MM = torch.einsum("bkl,jklrs->bjrs", PtP, mom.MM)
+    Mmu = torch.einsum("bkl,jklr->bjr", PtP, mom.Mmu)
+    mumu = torch.einsum("bkl,jkl->bj", PtP, mom.mumu)
+    gsum = torch.einsum("bkl,kl->b", PtP, mom.G)
+    if missing.any():
+        rows = missing.any(1).nonzero().flatten()
+        counts = missing[rows].sum(1)
+        q = int(counts.max())
+        # the missing points of each row, padded to the longest list with weight 0
+        order = torch.sort(missing[rows].to(torch.int8), dim=1, descending=True, stable=True).indices[:, :q]
+        mw = (torch.arange(q)[None] < counts[:, None]).to(dt)                                  # (R, q)
+        Mq = pt.basis[:, order]                                                                # (K, R, q, 3, r)
+        muq = pt.means[:, order]                                                               # (K, R, q, 3)
+        MPt = torch.einsum("bik,jbqkr->bjqir", Pu[rows], Mq)                                   # (R, K, q, 2, r)
+        muP = torch.einsum("bik,jbqk->bjqi", Pu[rows], muq)                                    # (R, K, q, 2)
+        MM[rows] -= torch.einsum("bjqir,bq,bjqis->bjrs", MPt, mw, MPt)
+        Mmu[rows] -= torch.einsum("bjqir,bq,bjqi->bjr", MPt, mw, muP)
+        mumu[rows] -= torch.einsum("bjqi,bq,bjqi->bj", muP, mw, muP)
+        gsum[rows] -= torch.einsum("bik,bqkl,bil,bq->b", Pu[rows], pt.point_cov[order], Pu[rows], mw)
+    n_obs = 2.0 * m.sum(1)                                                               # (B,)
+    yt = (y - offset.to(dt)[:, None]) * m[..., None]                                     # (B, P, 2)
+    z = torch.einsum("bik,bpi->bpk", Pu, yt)                                             # (B, P, 3)
+    Mz = torch.einsum("jpkr,bpk->bjr", pt.basis, z)                                      # (B, K, r)
+    ymu = torch.einsum("jpk,bpk->bj", pt.means, z)                                       # (B, K)
+    yy = (yt * yt).sum((1, 2))                                                           # (B,)
+    # one leftover variance per (snippet, component): mean over observed coordinates
+    trace_B = s[:, None] ** 2 * torch.diagonal(MM, dim1=-2, dim2=-1).sum(-1)             # (B, K)
+    left = pt.noise_var[None] * (s[:, None] ** 2 * gsum[:, None] - trace_B) / n_obs.clamp_min(1)[:, None]
+    prec = 1.0 / (sigma ** 2 + left.clamp_min(0))                                        # (B, K)
+    lam = pt.variances                                                                    # (K, r)
+    gram = prec[..., None, None] * s[:, None, None, None] ** 2 * MM + torch.diag_embed(1.0 / lam)[None]
+    h = prec[..., None] * s[:, None, None] * (Mz - s[:, None, None] * Mmu)
+    quad = prec * (yy[:, None] - 2 * s[:, None] * ymu + s[:, None] ** 2 * mumu)
+    chol = torch.linalg.cholesky(gram)
+    coeff = torch.cholesky_solve(h[..., None], chol)[..., 0]
+    logdet = -n_obs[:, None] * prec.log() + lam.log().sum(-1)[None] + 2.0 * torch.log(
+        torch.diagonal(chol, dim1=-2, dim2=-1)).sum(-1)
+    log_evidence = -0.5 * (quad - (h * coeff).sum(-1) + logdet + n_obs[:, None] * math.log(2 * math.pi))
+    return coeff, log_evidence, left.clamp_min(0)

@@ -10,7 +10,7 @@ import torch
 from ..camera import project
 from .camera_fit import fit_scale_offset, refine_yaw
 from .config import ReconstructConfig
-from .posterior import PriorTensors, component_posteriors, residual_correction
+from .posterior import PriorMoments, PriorTensors, component_posteriors, moment_posteriors, residual_correction
 from .refine import refine_map
 from .robust import body_size, point_log_likelihood
 
@@ -52,6 +52,13 @@ def _posteriors(pt, comps, y, w, theta, scale, offset, cfg, chunk):
                                   cfg.pitch, cfg.roll) for c in _chunks(y.shape[0], chunk)]
     return tuple(torch.cat([getattr(p, f) for p in parts])
                  for f in ("coeff", "chol", "log_evidence", "snippet", "leftover"))
+
+
+def _moments(pt, mom, y, mask, theta, scale, offset, cfg, chunk):
+    """:func:`moment_posteriors` in chunks over the batch, concatenated."""
+    parts = [moment_posteriors(pt, mom, y[c], mask[c], theta[c], scale[c], offset[c], cfg.sigma,
+                               cfg.pitch, cfg.roll) for c in _chunks(y.shape[0], 8 * chunk)]
+    return tuple(torch.cat([p[i] for p in parts]) for i in range(3))
 
 
 def _robust_weights(x, y, mask, theta, scale, offset, cfg, out_std, extra_var=None):
@@ -144,23 +151,23 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         eye = torch.eye(pt.variances.shape[1], dtype=dt)
         chol = (eye / pt.variances[comp].sqrt()[:, :, None]).tril()  # prior-only uncertainty
         return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp, chol)
+    mom = PriorMoments.from_tensors(pt)
     extra = None
     final_cfg = cfg
     for it in range(cfg.em_iters):
         # anneal the inlier noise: broad early, so that a wrong start or an outlier cannot lock in
         cfg = replace(final_cfg, sigma=final_cfg.sigma * max(1.0, 8.0 * 0.5 ** it))
-        coeff, chol, log_ev, snip, left = _posteriors(pt, comps, yb, w, theta, scale, offset, cfg, chunk)
-        log_post = pt.log_weights[comps] + log_ev
-        if it == 0:
-            top = log_post.topk(min(cfg.top_components, K), dim=1).indices
-            comps = comps.gather(1, top)
-            log_post, snip, left = log_post.gather(1, top), snip[ar[:, None], top], left[ar[:, None], top]
+        hard = mb & (w > 0.5)  # the fast E-step takes inliers as a mask
+        coeff, log_ev, left = _moments(pt, mom, yb, hard, theta, scale, offset, cfg, chunk)
+        log_post = pt.log_weights + log_ev
         best = log_post.argmax(1)
-        x, extra = snip[ar, best], left[ar, best]
+        x = pt.means[best] + torch.einsum("bpkr,br->bpk", pt.basis[best], coeff[ar, best])
+        extra = left[ar, best][:, None].expand(-1, P)
         theta, scale, offset = refine_yaw(x, yb, w if it else mb.to(dt), theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
         _, p_in = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, extra)
         w = p_in if cfg.robust else mb.to(dt)
+    comps = log_post.topk(min(cfg.top_components, K), dim=1).indices
     cfg = final_cfg
     # final E-step under the final camera and weights
     coeff, chol, log_ev, snip, left = _posteriors(pt, comps, yb, w, theta, scale, offset, cfg, chunk)

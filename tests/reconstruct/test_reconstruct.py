@@ -221,3 +221,27 @@ def test_autograd_only_ablation_runs(synth, walk):
     y, true_cam = walk
     res = reconstruct(y[:15], prior, closed_form=False, refine_steps=20, ground_contact=False)
     assert res.joints3d.shape == (15, 20, 3) and torch.isfinite(res.joints3d).all()
+
+
+def test_fast_moment_e_step_equals_the_exact_one_without_leftover(synth):
+    import dataclasses
+
+    from motionprior.reconstruct.posterior import PriorMoments, moment_posteriors
+
+    prior, x, _ = synth
+    pt = PriorTensors.from_prior(prior)
+    pt0 = dataclasses.replace(pt, noise_var=torch.zeros_like(pt.noise_var))  # leftover off: exact
+    g = torch.Generator().manual_seed(0)
+    X = x[:3].double().reshape(3, 220, 3)
+    th = torch.tensor([0.3, 1.5, 4.0], dtype=F64)
+    s = torch.tensor([100.0, 150.0, 80.0], dtype=F64)
+    v = torch.randn(3, 2, generator=g, dtype=F64) * 10
+    y = project(X, th, s, v) + torch.randn(3, 220, 2, generator=g, dtype=F64)
+    mask = torch.ones(3, 220, dtype=torch.bool)
+    mask[1, 5:40] = False
+    mask[2, 100] = False
+    K = prior.num_components
+    exact = component_posteriors(pt0, torch.arange(K).expand(3, K), y, mask.double(), th, s, v, 2.0)
+    coeff, log_ev, _ = moment_posteriors(pt0, PriorMoments.from_tensors(pt0), y, mask, th, s, v, 2.0)
+    torch.testing.assert_close(coeff, exact.coeff, atol=1e-8, rtol=1e-8)
+    torch.testing.assert_close(log_ev, exact.log_evidence, atol=1e-6, rtol=1e-9)
