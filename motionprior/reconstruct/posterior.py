@@ -186,19 +186,22 @@ class PriorMoments:
 
 
 def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask: torch.Tensor,
-                      theta, scale, offset, sigma: float, pitch: float = 0.0,
-                      roll: float = 0.0) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+                      theta, scale, offset, sigma: float, pitch: float = 0.0, roll: float = 0.0,
+                      comps: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Fast E-step over all ``K`` components: :func:`component_posteriors` with one leftover
     variance per (snippet, component), its mean over the observed points, so every sum over
     points becomes a precomputed moment (minus the missing points' share).
 
     Args:
         y: ``(B, P, 2)``; mask: ``(B, P)`` bool (hard inliers); theta, scale ``(B,)``; offset ``(B, 2)``.
+        comps: optional ``(B, C)`` components to evaluate; ``None`` means all ``K``.
 
     Returns:
-        ``(coeff (B, K, r), log_evidence (B, K), leftover (B, K))``, the leftover variance in
+        ``(coeff (B, C, r), log_evidence (B, C), leftover (B, C))``, the leftover variance in
         pixels^2.
     """
+    if comps is None:
+        comps = torch.arange(pt.means.shape[0]).expand(y.shape[0], -1)
     dt = pt.means.dtype
     y, m = y.to(dt), mask.to(dt)
     Pu = projection_matrix(theta.to(dt), torch.ones_like(scale, dtype=dt), pitch, roll)   # (B, 2, 3)
@@ -206,9 +209,11 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     PtP = torch.einsum("bik,bil->bkl", Pu, Pu)                                           # (B, 3, 3)
     missing = ~mask
     # moments over the observed points: full moments minus the missing points' terms
-    MM = torch.einsum("bkl,jklrs->bjrs", PtP, mom.MM)
-    Mmu = torch.einsum("bkl,jklr->bjr", PtP, mom.Mmu)
-    mumu = torch.einsum("bkl,jkl->bj", PtP, mom.mumu)
+    # contract with every component's moments (cheap), then keep the asked-for ones
+    rows_b = torch.arange(y.shape[0])[:, None]
+    MM = torch.einsum("bkl,jklrs->bjrs", PtP, mom.MM)[rows_b, comps]
+    Mmu = torch.einsum("bkl,jklr->bjr", PtP, mom.Mmu)[rows_b, comps]
+    mumu = torch.einsum("bkl,jkl->bj", PtP, mom.mumu)[rows_b, comps]
     gsum = torch.einsum("bkl,kl->b", PtP, mom.G)
     if missing.any():
         rows = missing.any(1).nonzero().flatten()
@@ -217,10 +222,11 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
         # the missing points of each row, padded to the longest list with weight 0
         order = torch.sort(missing[rows].to(torch.int8), dim=1, descending=True, stable=True).indices[:, :q]
         mw = (torch.arange(q)[None] < counts[:, None]).to(dt)                                  # (R, q)
-        Mq = pt.basis[:, order]                                                                # (K, R, q, 3, r)
-        muq = pt.means[:, order]                                                               # (K, R, q, 3)
-        MPt = torch.einsum("bik,jbqkr->bjqir", Pu[rows], Mq)                                   # (R, K, q, 2, r)
-        muP = torch.einsum("bik,jbqk->bjqi", Pu[rows], muq)                                    # (R, K, q, 2)
+        cr = comps[rows]                                                                       # (R, C)
+        Mq = pt.basis[cr[:, :, None], order[:, None, :]]                                       # (R, C, q, 3, r)
+        muq = pt.means[cr[:, :, None], order[:, None, :]]                                      # (R, C, q, 3)
+        MPt = torch.einsum("bik,bjqkr->bjqir", Pu[rows], Mq)                                   # (R, C, q, 2, r)
+        muP = torch.einsum("bik,bjqk->bjqi", Pu[rows], muq)                                    # (R, C, q, 2)
         MM[rows] -= torch.einsum("bjqir,bq,bjqis->bjrs", MPt, mw, MPt)
         Mmu[rows] -= torch.einsum("bjqir,bq,bjqi->bjr", MPt, mw, muP)
         mumu[rows] -= torch.einsum("bjqi,bq,bjqi->bj", muP, mw, muP)
@@ -228,20 +234,20 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     n_obs = 2.0 * m.sum(1)                                                               # (B,)
     yt = (y - offset.to(dt)[:, None]) * m[..., None]                                     # (B, P, 2)
     z = torch.einsum("bik,bpi->bpk", Pu, yt)                                             # (B, P, 3)
-    Mz = torch.einsum("jpkr,bpk->bjr", pt.basis, z)                                      # (B, K, r)
-    ymu = torch.einsum("jpk,bpk->bj", pt.means, z)                                       # (B, K)
+    Mz = torch.einsum("jpkr,bpk->bjr", pt.basis, z)[rows_b, comps]                      # (B, C, r)
+    ymu = torch.einsum("jpk,bpk->bj", pt.means, z)[rows_b, comps]
     yy = (yt * yt).sum((1, 2))                                                           # (B,)
     # one leftover variance per (snippet, component): mean over observed coordinates
     trace_B = s[:, None] ** 2 * torch.diagonal(MM, dim1=-2, dim2=-1).sum(-1)             # (B, K)
-    left = pt.noise_var[None] * (s[:, None] ** 2 * gsum[:, None] - trace_B) / n_obs.clamp_min(1)[:, None]
-    prec = 1.0 / (sigma ** 2 + left.clamp_min(0))                                        # (B, K)
-    lam = pt.variances                                                                    # (K, r)
-    gram = prec[..., None, None] * s[:, None, None, None] ** 2 * MM + torch.diag_embed(1.0 / lam)[None]
+    left = pt.noise_var[comps] * (s[:, None] ** 2 * gsum[:, None] - trace_B) / n_obs.clamp_min(1)[:, None]
+    prec = 1.0 / (sigma ** 2 + left.clamp_min(0))                                        # (B, C)
+    lam = pt.variances[comps]                                                             # (B, C, r)
+    gram = prec[..., None, None] * s[:, None, None, None] ** 2 * MM + torch.diag_embed(1.0 / lam)
     h = prec[..., None] * s[:, None, None] * (Mz - s[:, None, None] * Mmu)
     quad = prec * (yy[:, None] - 2 * s[:, None] * ymu + s[:, None] ** 2 * mumu)
     chol = torch.linalg.cholesky(gram)
     coeff = torch.cholesky_solve(h[..., None], chol)[..., 0]
-    logdet = -n_obs[:, None] * prec.log() + lam.log().sum(-1)[None] + 2.0 * torch.log(
+    logdet = -n_obs[:, None] * prec.log() + lam.log().sum(-1) + 2.0 * torch.log(
         torch.diagonal(chol, dim1=-2, dim2=-1)).sum(-1)
     log_evidence = -0.5 * (quad - (h * coeff).sum(-1) + logdet + n_obs[:, None] * math.log(2 * math.pi))
     return coeff, log_evidence, left.clamp_min(0)

@@ -41,6 +41,10 @@ class Hypotheses:
     chol: torch.Tensor
 
 
+#: Components kept after the first (all-component) E-step of the EM.
+SCREEN_COMPONENTS = 8
+
+
 def _chunks(n: int, size: int):
     for s in range(0, n, size):
         yield slice(s, min(n, s + size))
@@ -54,10 +58,10 @@ def _posteriors(pt, comps, y, w, theta, scale, offset, cfg, chunk):
                  for f in ("coeff", "chol", "log_evidence", "snippet", "leftover"))
 
 
-def _moments(pt, mom, y, mask, theta, scale, offset, cfg, chunk):
+def _moments(pt, mom, comps, y, mask, theta, scale, offset, cfg, chunk):
     """:func:`moment_posteriors` in chunks over the batch, concatenated."""
     parts = [moment_posteriors(pt, mom, y[c], mask[c], theta[c], scale[c], offset[c], cfg.sigma,
-                               cfg.pitch, cfg.roll) for c in _chunks(y.shape[0], 8 * chunk)]
+                               cfg.pitch, cfg.roll, comps[c]) for c in _chunks(y.shape[0], 8 * chunk)]
     return tuple(torch.cat([p[i] for p in parts]) for i in range(3))
 
 
@@ -158,16 +162,20 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         # anneal the inlier noise: broad early, so that a wrong start or an outlier cannot lock in
         cfg = replace(final_cfg, sigma=final_cfg.sigma * max(1.0, 8.0 * 0.5 ** it))
         hard = mb & (w > 0.5)  # the fast E-step takes inliers as a mask
-        coeff, log_ev, left = _moments(pt, mom, yb, hard, theta, scale, offset, cfg, chunk)
-        log_post = pt.log_weights + log_ev
+        coeff, log_ev, left = _moments(pt, mom, comps, yb, hard, theta, scale, offset, cfg, chunk)
+        log_post = pt.log_weights[comps] + log_ev
+        if it == 0:  # screen: later iterations look at the likeliest components only
+            top = log_post.topk(min(SCREEN_COMPONENTS, K), dim=1).indices
+            comps, log_post, coeff, left = (t[ar[:, None], top] for t in (comps, log_post, coeff, left))
         best = log_post.argmax(1)
-        x = pt.means[best] + torch.einsum("bpkr,br->bpk", pt.basis[best], coeff[ar, best])
+        j = comps[ar, best]
+        x = pt.means[j] + torch.einsum("bpkr,br->bpk", pt.basis[j], coeff[ar, best])
         extra = left[ar, best][:, None].expand(-1, P)
         theta, scale, offset = refine_yaw(x, yb, w if it else mb.to(dt), theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
         _, p_in = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, extra)
         w = p_in if cfg.robust else mb.to(dt)
-    comps = log_post.topk(min(cfg.top_components, K), dim=1).indices
+    comps = comps.gather(1, log_post.topk(min(cfg.top_components, comps.shape[1]), dim=1).indices)
     cfg = final_cfg
     # final E-step under the final camera and weights
     coeff, chol, log_ev, snip, left = _posteriors(pt, comps, yb, w, theta, scale, offset, cfg, chunk)
