@@ -175,6 +175,13 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         half *= 0.6
         _, p_in = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, extra)
         w = p_in if cfg.robust else mb.to(dt)
+        if it == 1 and cfg.keep_hypotheses < H:  # drop the starts that lost, keep distinct yaws
+            keep = _distinct_best(theta.reshape(N, H), log_post.max(1).values.reshape(N, H), cfg.keep_hypotheses)
+            sel = (torch.arange(N)[:, None] * H + keep).flatten()
+            yb, mb, w, theta, scale, offset, out_std, comps, log_post, x, extra = (
+                t[sel] for t in (yb, mb, w, theta, scale, offset, out_std, comps, log_post, x, extra))
+            H = cfg.keep_hypotheses
+            ar = torch.arange(N * H)
     comps = comps.gather(1, log_post.topk(min(cfg.top_components, comps.shape[1]), dim=1).indices)
     cfg = final_cfg
     # final E-step under the final camera and weights
