@@ -92,4 +92,63 @@ def render_case(motion: Motion, variant: str, rng: np.random.Generator, *, scale
     contacts = motion.meta.get("contacts")
     return Case(f"{motion.name}/{variant}", pts, to_camera(centred, th), theta, scale, offset,
                 torch.as_tensor(outliers), motion.fps,
-                None if contacts is None else torch.as_tensor(np.asarray(contacts), dtype=torch.bool))
+                None if contacts is None else torch.as_tensor(np.asarray(contacts)[:T], dtype=torch.bool))
+
+
+@dataclass(frozen=True)
+class Scores:
+    """Errors of one method on one variant, averaged over the cases (mm, mm/s^2, m/s, share)."""
+
+    mpjpe: float
+    n_mpjpe: float
+    p_mpjpe: float
+    rigid: float
+    accel: float
+    skating: float
+    bone_std: float
+    flips: float
+    fps: float
+
+    HEADER = ("MPJPE", "N-MPJPE", "P-MPJPE", "rigid", "accel", "skate", "bone sd", "flips %", "fps")
+
+    def row(self) -> tuple[str, ...]:
+        return (f"{self.mpjpe:.1f}", f"{self.n_mpjpe:.1f}", f"{self.p_mpjpe:.1f}", f"{self.rigid:.1f}",
+                f"{self.accel:.1f}", f"{self.skating:.3f}", f"{self.bone_std:.1f}", f"{100 * self.flips:.1f}",
+                f"{self.fps:.0f}")
+
+
+def score(preds: list[torch.Tensor], cases: list[Case], seconds: float) -> Scores:
+    """Average the metrics of :mod:`motionprior.metrics` over cases (metres in, mm out)."""
+    from . import metrics
+    from .reconstruct.contact import detect_contacts
+
+    acc: dict[str, list[float]] = {k: [] for k in ("mpjpe", "n", "p", "rigid", "accel", "skate", "bone", "flip")}
+    frames = 0
+    for pred, case in zip(preds, cases):
+        pred = pred.to(torch.float64)
+        t = case.truth
+        frames += t.shape[0]
+        acc["mpjpe"].append(float(metrics.mpjpe(pred, t)))
+        acc["n"].append(float(metrics.n_mpjpe(pred, t)))
+        acc["p"].append(float(metrics.p_mpjpe(pred, t)))
+        acc["rigid"].append(float(metrics.rigid_sequence_error(pred, t)))
+        acc["accel"].append(float(metrics.acceleration_error(pred, t, case.fps)))
+        contacts = case.contacts if case.contacts is not None else detect_contacts(t, case.fps)
+        # skating in the camera frame: horizontal = orthogonal to camera y (level camera)
+        acc["skate"].append(float(metrics.foot_skating(pred, contacts, case.fps, up=1)))
+        acc["bone"].append(float(metrics.bone_length_std(pred)))
+        acc["flip"].append(float(metrics.flip_share(pred, t)))
+    mean = {k: float(np.mean(v)) for k, v in acc.items()}
+    return Scores(1000 * mean["mpjpe"], 1000 * mean["n"], 1000 * mean["p"], 1000 * mean["rigid"],
+                  1000 * mean["accel"], mean["skate"], 1000 * mean["bone"], mean["flip"],
+                  frames / max(seconds, 1e-9))
+
+
+def markdown_table(results: dict[str, dict[str, Scores]]) -> str:
+    """``results[variant][method]`` as one markdown table."""
+    lines = ["| variant | method | " + " | ".join(Scores.HEADER) + " |",
+             "|---|---|" + "---|" * len(Scores.HEADER)]
+    for variant, methods in results.items():
+        for method, s in methods.items():
+            lines.append(f"| {variant} | {method} | " + " | ".join(s.row()) + " |")
+    return "\n".join(lines)

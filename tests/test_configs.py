@@ -13,7 +13,7 @@ PRIMARY = sorted(p.stem for p in CONFIGS.glob("*.yaml"))
 
 def test_groups_exist():
     assert {"data", "prior", "logger", "reconstruct"} <= set(GROUPS)
-    assert "fit_prior" in PRIMARY
+    assert {"fit_prior", "evaluate"} <= set(PRIMARY)
 
 
 @pytest.mark.parametrize("option", GROUPS["reconstruct"])
@@ -33,7 +33,10 @@ def test_every_config_composes(primary, group, option, monkeypatch, tmp_path):
         base = compose(config_name=primary)
         if group not in base:
             pytest.skip(f"{primary} does not use the {group}/ group")
-        overrides = [f"{group}={option}", f"checkpoint={tmp_path}/p.pt", f"logger.log_dir={tmp_path}/tb"]
+        overrides = [f"{group}={option}", f"logger.log_dir={tmp_path}/tb"]
+        for key, value in (("checkpoint", f"{tmp_path}/p.pt"), ("table", f"{tmp_path}/t.md")):
+            if key in base:
+                overrides.append(f"{key}={value}")
         if group == "data" and option == "folder":
             overrides.append(f"data.options.root={tmp_path}")
         if group == "logger" and option == "none":

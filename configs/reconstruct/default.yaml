@@ -8,6 +8,7 @@ num_yaw_starts: 8     # multi-start yaw search
 em_iters: 6
 keep_hypotheses: 4    # per snippet, for the sequence-level (DP) choice
 top_components: 3     # components kept per snippet after the first E-step
+leftover_correction: true   # match the image to the noise level (off: smoother subspace MAP)
 refine_steps: 0       # autograd steps on the full eq. (2) objective after EM
 refine_lr: 0.01
 closed_form: true     # false = autograd-only MAP (ablation; needs refine_steps > 0)

@@ -22,6 +22,8 @@ class ReconstructConfig:
         em_iters: EM iterations (closed-form posterior, camera update, inlier weights).
         keep_hypotheses: camera hypotheses per snippet kept for the sequence-level choice.
         top_components: components kept per snippet after the first E-step.
+        leftover_correction: add each point's posterior leftover (outside the rank-r basis), so
+            the image is matched to the noise level; off keeps the smoother subspace MAP.
         refine_steps: autograd (Adam) steps on the full objective, batched over snippets.
         refine_lr: step size of that refinement.
         closed_form: use the closed-form E/M step; ``False`` is autograd-only MAP (ablation).
@@ -40,6 +42,7 @@ class ReconstructConfig:
     em_iters: int = 6
     keep_hypotheses: int = 4
     top_components: int = 3
+    leftover_correction: bool = True
     refine_steps: int = 0
     refine_lr: float = 0.01
     closed_form: bool = True

@@ -198,8 +198,10 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         x, theta, scale, offset, obj = refine_map(prior, x, theta, scale, offset, yb, mb, out_std, cfg,
                                                   cfg.refine_steps)
         _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)
-    else:
-        x = residual_correction(pt, comp, x, yb, w, theta, scale, offset, cfg.sigma, cfg.pitch, cfg.roll)
+    elif cfg.leftover_correction:
+        # only confident inliers pull the snippet: a half-believed outlier must not drag a joint
+        sure = (w > 0.9).to(dt)
+        x = residual_correction(pt, comp, x, yb, sure, theta, scale, offset, cfg.sigma, cfg.pitch, cfg.roll)
     return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, full_resp, chol)
 
 
