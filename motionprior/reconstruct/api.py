@@ -10,7 +10,7 @@ import torch
 from ..errors import MotionPriorError
 from ..skeleton import JOINT_NAMES, NUM_JOINTS
 from .config import ReconstructConfig
-from .posterior import PriorTensors, posterior_point_variance
+from .posterior import posterior_point_variance, prior_tensors
 from .result import Reconstruction
 from .solver import solve_snippets
 from .stitch import align_depths, blend, camera_points, choose_hypotheses, transition_costs
@@ -84,8 +84,8 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     y = pts[idx].reshape(len(starts), L * NUM_JOINTS, 2)
     m = mask[idx].reshape(len(starts), L * NUM_JOINTS)
     y = torch.where(m[..., None], y, torch.zeros_like(y))
-    pt = PriorTensors.from_prior(prior)
-    hyp = solve_snippets(prior, pt, y, m, cfg)
+    pt, mom = prior_tensors(prior)
+    hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom)
     N, H = hyp.theta.shape
     snip = hyp.snippet.reshape(N, H, L, NUM_JOINTS, 3)
     cam = camera_points(snip, hyp.theta, hyp.scale, hyp.offset, cfg.pitch, cfg.roll)

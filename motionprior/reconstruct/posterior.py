@@ -13,6 +13,7 @@ considered per batch element, ``r`` the prior's rank.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import torch
@@ -251,3 +252,19 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
         torch.diagonal(chol, dim1=-2, dim2=-1)).sum(-1)
     log_evidence = -0.5 * (quad - (h * coeff).sum(-1) + logdet + n_obs[:, None] * math.log(2 * math.pi))
     return coeff, log_evidence, left.clamp_min(0)
+
+
+_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def prior_tensors(prior) -> tuple[PriorTensors, PriorMoments]:
+    """:class:`PriorTensors` and :class:`PriorMoments` of ``prior``, computed once per prior and
+    recomputed only when one of its buffers changes (every ``reconstruct`` call needs them)."""
+    key = tuple((b.data_ptr(), b._version, b.dtype, str(b.device)) for b in prior.buffers())
+    hit = _CACHE.get(prior)
+    if hit is not None and hit[0] == key:
+        return hit[1], hit[2]
+    pt = PriorTensors.from_prior(prior)
+    mom = PriorMoments.from_tensors(pt)
+    _CACHE[prior] = (key, pt, mom)
+    return pt, mom

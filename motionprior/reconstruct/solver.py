@@ -118,12 +118,12 @@ def _distinct_best(theta: torch.Tensor, score: torch.Tensor, keep: int, min_gap:
 
 
 def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
-                   cfg: ReconstructConfig, chunk: int = 24) -> Hypotheses:
+                   cfg: ReconstructConfig, chunk: int = 24, mom: PriorMoments | None = None) -> Hypotheses:
     """MAP snippets with their cameras for every window.
 
     Args:
         prior: the :class:`~motionprior.SnippetPrior`.
-        pt: its :class:`PriorTensors`.
+        pt: its :class:`PriorTensors`; mom: their :class:`PriorMoments` (computed when ``None``).
         y: ``(N, P, 2)`` pixels; mask: ``(N, P)`` bool, observed points.
         cfg: options.
 
@@ -144,7 +144,6 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     w = mb.to(dt)
     comps = torch.arange(K).expand(N * H, K)
     half = 0.4
-    x = x0
     ar = torch.arange(N * H)
     if not cfg.closed_form:  # the autograd-only ablation: from the mean snippet at every start
         x, theta, scale, offset, obj = refine_map(prior, x0, theta, scale, offset, yb, mb, out_std, cfg,
@@ -155,7 +154,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         eye = torch.eye(pt.variances.shape[1], dtype=dt)
         chol = (eye / pt.variances[comp].sqrt()[:, :, None]).tril()  # prior-only uncertainty
         return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp, chol)
-    mom = PriorMoments.from_tensors(pt)
+    mom = PriorMoments.from_tensors(pt) if mom is None else mom
     extra = None
     final_cfg = cfg
     for it in range(cfg.em_iters):
@@ -185,7 +184,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     comps = comps.gather(1, log_post.topk(min(cfg.top_components, comps.shape[1]), dim=1).indices)
     cfg = final_cfg
     # final E-step under the final camera and weights
-    coeff, chol, log_ev, snip, left = _posteriors(pt, comps, yb, w, theta, scale, offset, cfg, chunk)
+    _, chol, log_ev, snip, _ = _posteriors(pt, comps, yb, w, theta, scale, offset, cfg, chunk)
     log_post = pt.log_weights[comps] + log_ev
     best = log_post.argmax(1)
     x, comp, chol = snip[ar, best], comps[ar, best], chol[ar, best]

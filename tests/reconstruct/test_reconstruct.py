@@ -245,3 +245,15 @@ def test_fast_moment_e_step_equals_the_exact_one_without_leftover(synth):
     coeff, log_ev, _ = moment_posteriors(pt0, PriorMoments.from_tensors(pt0), y, mask, th, s, v, 2.0)
     torch.testing.assert_close(coeff, exact.coeff, atol=1e-8, rtol=1e-8)
     torch.testing.assert_close(log_ev, exact.log_evidence, atol=1e-6, rtol=1e-9)
+
+
+def test_prior_tensors_are_cached_until_the_prior_changes(synth):
+    from motionprior.reconstruct.posterior import prior_tensors
+
+    prior = SnippetPrior.from_checkpoint(synth[0].checkpoint())
+    a, _ = prior_tensors(prior)
+    assert prior_tensors(prior)[0] is a
+    with torch.no_grad():
+        prior.means.add_(1.0)
+    b, _ = prior_tensors(prior)
+    assert b is not a and not torch.equal(b.means, a.means)
