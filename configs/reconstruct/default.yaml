@@ -5,10 +5,13 @@ outlier_sigma: 1.0    # std of the outlier density, in 2D body sizes
 robust: true
 stride: 2             # frames between snippet starts (< 11 blends overlapping snippets)
 num_yaw_starts: 8     # multi-start yaw search
-em_iters: 6
-keep_hypotheses: 4    # per snippet, for the sequence-level (DP) choice
-top_components: 3     # components kept per snippet after the first E-step
-leftover_correction: true   # match the image to the noise level (off: smoother subspace MAP)
+em_iters: 3
+keep_hypotheses: 6    # per snippet, for the sequence-level (DP) choice
+screen_components: 8  # components kept per hypothesis after the first (all-component) E-step
+screen_rank: 12       # directions per component in that screening E-step
+top_components: 8     # components given the exact E-steps
+exact_dim: 150        # leading directions of the global covariance for the exact E-step
+exact_iters: 1        # camera and weight updates after exact E-steps, before the last one
 refine_steps: 0       # autograd steps on the full eq. (2) objective after EM
 refine_lr: 0.01
 closed_form: true     # false = autograd-only MAP (ablation; needs refine_steps > 0)

@@ -10,7 +10,8 @@ import torch
 from ..errors import MotionPriorError
 from ..skeleton import JOINT_NAMES, NUM_JOINTS
 from .config import ReconstructConfig
-from .posterior import posterior_point_variance, prior_tensors
+from .exact import exact_point_variance
+from .posterior import prior_tensors
 from .result import Reconstruction
 from .solver import solve_snippets
 from .stitch import align_depths, blend, camera_points, choose_hypotheses, transition_costs
@@ -84,8 +85,8 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     y = pts[idx].reshape(len(starts), L * NUM_JOINTS, 2)
     m = mask[idx].reshape(len(starts), L * NUM_JOINTS)
     y = torch.where(m[..., None], y, torch.zeros_like(y))
-    pt, mom = prior_tensors(prior)
-    hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom)
+    pt, mom, st = prior_tensors(prior, cfg.exact_dim)
+    hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom, st=st)
     N, H = hyp.theta.shape
     snip = hyp.snippet.reshape(N, H, L, NUM_JOINTS, 3)
     cam = camera_points(snip, hyp.theta, hyp.scale, hyp.offset, cfg.pitch, cfg.roll)
@@ -100,7 +101,8 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     z = align_depths(chosen, starts, cfg.align_depth)
     chosen = chosen.clone()
     chosen[..., 2] += z[:, None, None]
-    var = posterior_point_variance(pt, hyp.component[ar, path], hyp.chol[ar, path]).reshape(N, L, NUM_JOINTS)
+    var = torch.cat([exact_point_variance(st, hyp.chol[ar[c], path[c]]) for c in
+                     (slice(i, i + 32) for i in range(0, N, 32))]).reshape(N, L, NUM_JOINTS)
     var = var * (s_n / s_ref)[:, None, None] ** 2
     joints, joint_var = blend(chosen, starts, T_pad, var)
     inlier, _ = blend(hyp.inlier[ar, path].reshape(N, L, NUM_JOINTS), starts, T_pad)

@@ -21,9 +21,13 @@ class ReconstructConfig:
         num_yaw_starts: starting yaws of the multi-start search (evenly spaced over 360 deg).
         em_iters: EM iterations (closed-form posterior, camera update, inlier weights).
         keep_hypotheses: camera hypotheses per snippet kept for the sequence-level choice.
-        top_components: components kept per snippet after the first E-step.
-        leftover_correction: add each point's posterior leftover (outside the rank-r basis), so
-            the image is matched to the noise level; off keeps the smoother subspace MAP.
+        screen_components: components kept per hypothesis after the first, all-component E-step.
+        screen_rank: leading directions per component in that first E-step (the rest join its
+            leftover variance); it only ranks components, so a few suffice.
+        top_components: components given the exact final E-step, per hypothesis.
+        exact_dim: leading directions of the prior's global covariance in which the final
+            E-step uses each component's dense covariance.
+        exact_iters: camera and weight updates after exact E-steps, before the final one.
         refine_steps: autograd (Adam) steps on the full objective, batched over snippets.
         refine_lr: step size of that refinement.
         closed_form: use the closed-form E/M step; ``False`` is autograd-only MAP (ablation).
@@ -39,10 +43,13 @@ class ReconstructConfig:
     robust: bool = True
     stride: int = 2
     num_yaw_starts: int = 8
-    em_iters: int = 6
-    keep_hypotheses: int = 4
-    top_components: int = 3
-    leftover_correction: bool = True
+    em_iters: int = 3
+    keep_hypotheses: int = 6
+    screen_components: int = 8
+    screen_rank: int = 12
+    top_components: int = 8
+    exact_dim: int = 150
+    exact_iters: int = 1
     refine_steps: int = 0
     refine_lr: float = 0.01
     closed_form: bool = True
@@ -61,7 +68,11 @@ class ReconstructConfig:
             (self.num_yaw_starts >= 1, f"num_yaw_starts must be >= 1; got {self.num_yaw_starts!r}"),
             (self.em_iters >= 1, f"em_iters must be >= 1; got {self.em_iters!r}"),
             (self.keep_hypotheses >= 1, f"keep_hypotheses must be >= 1; got {self.keep_hypotheses!r}"),
+            (self.screen_components >= 1, f"screen_components must be >= 1; got {self.screen_components!r}"),
+            (self.screen_rank >= 1, f"screen_rank must be >= 1; got {self.screen_rank!r}"),
             (self.top_components >= 1, f"top_components must be >= 1; got {self.top_components!r}"),
+            (self.exact_iters >= 0, f"exact_iters must be >= 0; got {self.exact_iters!r}"),
+            (self.exact_dim >= 1, f"exact_dim must be >= 1; got {self.exact_dim!r}"),
             (self.refine_steps >= 0, f"refine_steps must be >= 0; got {self.refine_steps!r}"),
             (self.closed_form or self.refine_steps > 0,
              "closed_form=False (autograd-only MAP) needs refine_steps > 0"),

@@ -10,7 +10,8 @@ import torch
 from ..camera import project
 from .camera_fit import fit_scale_offset, refine_yaw
 from .config import ReconstructConfig
-from .posterior import PriorMoments, PriorTensors, component_posteriors, moment_posteriors, residual_correction
+from .exact import SubspaceTensors, exact_posteriors
+from .posterior import PriorMoments, PriorTensors, moment_posteriors
 from .refine import refine_map
 from .robust import body_size, point_log_likelihood
 
@@ -27,7 +28,8 @@ class Hypotheses:
         objective: ``(N, H)`` log-posterior (robust log-likelihood + log prior), nats.
         inlier: ``(N, H, P)`` inlier probability of every point (0 where missing).
         responsibilities: ``(N, H, K)`` posterior component probabilities.
-        chol: ``(N, H, r, r)`` posterior-precision Cholesky factor of the chosen component.
+        chol: ``(N, H, d, d)`` posterior-precision Cholesky factor of the chosen component, in
+            the subspace of :class:`~motionprior.reconstruct.exact.SubspaceTensors`.
     """
 
     theta: torch.Tensor
@@ -41,27 +43,33 @@ class Hypotheses:
     chol: torch.Tensor
 
 
-#: Components kept after the first (all-component) E-step of the EM.
-SCREEN_COMPONENTS = 8
-
-
 def _chunks(n: int, size: int):
     for s in range(0, n, size):
         yield slice(s, min(n, s + size))
 
 
-def _posteriors(pt, comps, y, w, theta, scale, offset, cfg, chunk):
-    """:func:`component_posteriors` in chunks over the batch, concatenated."""
-    parts = [component_posteriors(pt, comps[c], y[c], w[c], theta[c], scale[c], offset[c], cfg.sigma,
-                                  cfg.pitch, cfg.roll) for c in _chunks(y.shape[0], chunk)]
-    return tuple(torch.cat([getattr(p, f) for p in parts])
-                 for f in ("coeff", "chol", "log_evidence", "snippet", "leftover"))
+def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk):
+    """:func:`exact_posteriors` in chunks; keeps each element's best component.
+
+    Returns ``(log_post (B, C), snippet (B, P, 3), chol (B, d, d))``.
+    """
+    lp, snip, chol = [], [], []
+    for c in _chunks(y.shape[0], chunk):
+        post = exact_posteriors(pt, st, comps[c], y[c], w[c], theta[c], scale[c], offset[c], cfg.sigma,
+                                cfg.pitch, cfg.roll)
+        log_post = pt.log_weights[comps[c]] + post.log_evidence
+        best = log_post.argmax(1)
+        ar = torch.arange(len(best))
+        lp.append(log_post)
+        snip.append(post.snippet[ar, best])
+        chol.append(post.chol[ar, best])
+    return torch.cat(lp), torch.cat(snip), torch.cat(chol)
 
 
-def _moments(pt, mom, comps, y, mask, theta, scale, offset, cfg, chunk):
+def _moments(pt, mom, comps, y, mask, theta, scale, offset, cfg, chunk, rank=None):
     """:func:`moment_posteriors` in chunks over the batch, concatenated."""
     parts = [moment_posteriors(pt, mom, y[c], mask[c], theta[c], scale[c], offset[c], cfg.sigma,
-                               cfg.pitch, cfg.roll, comps[c]) for c in _chunks(y.shape[0], 8 * chunk)]
+                               cfg.pitch, cfg.roll, comps[c], rank) for c in _chunks(y.shape[0], 8 * chunk)]
     return tuple(torch.cat([p[i] for p in parts]) for i in range(3))
 
 
@@ -118,12 +126,20 @@ def _distinct_best(theta: torch.Tensor, score: torch.Tensor, keep: int, min_gap:
 
 
 def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
-                   cfg: ReconstructConfig, chunk: int = 24, mom: PriorMoments | None = None) -> Hypotheses:
+                   cfg: ReconstructConfig, chunk: int = 24, mom: PriorMoments | None = None,
+                   st: SubspaceTensors | None = None) -> Hypotheses:
     """MAP snippets with their cameras for every window.
+
+    Multi-start EM: an all-component E-step at every start yaw (in each component's leading
+    ``screen_rank`` directions) screens the components; the next E-steps use the screened ones
+    in full rank, each followed by a closed-form camera update and new inlier weights, with the
+    inlier noise annealed from broad to ``sigma``. The losing starts are dropped after two
+    iterations. A last, exact E-step (dense component covariances) gives the snippets.
 
     Args:
         prior: the :class:`~motionprior.SnippetPrior`.
-        pt: its :class:`PriorTensors`; mom: their :class:`PriorMoments` (computed when ``None``).
+        pt: its :class:`PriorTensors`; mom, st: its :class:`PriorMoments` and
+            :class:`~motionprior.reconstruct.exact.SubspaceTensors` (computed when ``None``).
         y: ``(N, P, 2)`` pixels; mask: ``(N, P)`` bool, observed points.
         cfg: options.
 
@@ -134,6 +150,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     N, P, _ = y.shape
     H = cfg.num_yaw_starts
     K = pt.means.shape[0]
+    st = SubspaceTensors.from_tensors(pt, cfg.exact_dim) if st is None else st
     y = torch.where(mask[..., None], y.to(dt), torch.zeros_like(y, dtype=dt))
     yb, mb = y.repeat_interleave(H, 0), mask.repeat_interleave(H, 0)          # (B, P, ...)
     theta = (torch.arange(H, dtype=dt) * (2 * math.pi / H)).repeat(N)
@@ -151,20 +168,20 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)
         resp = prior.responsibilities(x.reshape(N * H, -1).to(prior.means.dtype)).to(dt)
         comp = resp.argmax(1)
-        eye = torch.eye(pt.variances.shape[1], dtype=dt)
-        chol = (eye / pt.variances[comp].sqrt()[:, :, None]).tril()  # prior-only uncertainty
+        chol = torch.linalg.cholesky(st.precision[comp])  # prior-only uncertainty
         return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp, chol)
     mom = PriorMoments.from_tensors(pt) if mom is None else mom
-    extra = None
     final_cfg = cfg
+    log_post = None
     for it in range(cfg.em_iters):
         # anneal the inlier noise: broad early, so that a wrong start or an outlier cannot lock in
         cfg = replace(final_cfg, sigma=final_cfg.sigma * max(1.0, 8.0 * 0.5 ** it))
         hard = mb & (w > 0.5)  # the fast E-step takes inliers as a mask
-        coeff, log_ev, left = _moments(pt, mom, comps, yb, hard, theta, scale, offset, cfg, chunk)
+        coeff, log_ev, left = _moments(pt, mom, comps, yb, hard, theta, scale, offset, cfg, chunk,
+                                       cfg.screen_rank if it == 0 else None)
         log_post = pt.log_weights[comps] + log_ev
         if it == 0:  # screen: later iterations look at the likeliest components only
-            top = log_post.topk(min(SCREEN_COMPONENTS, K), dim=1).indices
+            top = log_post.topk(min(cfg.screen_components, K), dim=1).indices
             comps, log_post, coeff, left = (t[ar[:, None], top] for t in (comps, log_post, coeff, left))
         best = log_post.argmax(1)
         j = comps[ar, best]
@@ -174,33 +191,34 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         half *= 0.6
         _, p_in = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, extra)
         w = p_in if cfg.robust else mb.to(dt)
-        if it == 1 and cfg.keep_hypotheses < H:  # drop the starts that lost, keep distinct yaws
+        if it == min(1, cfg.em_iters - 1) and cfg.keep_hypotheses < H:  # drop the starts that lost
             keep = _distinct_best(theta.reshape(N, H), log_post.max(1).values.reshape(N, H), cfg.keep_hypotheses)
             sel = (torch.arange(N)[:, None] * H + keep).flatten()
-            yb, mb, w, theta, scale, offset, out_std, comps, log_post, x, extra = (
-                t[sel] for t in (yb, mb, w, theta, scale, offset, out_std, comps, log_post, x, extra))
+            yb, mb, w, theta, scale, offset, out_std, comps, log_post = (
+                t[sel] for t in (yb, mb, w, theta, scale, offset, out_std, comps, log_post))
             H = cfg.keep_hypotheses
             ar = torch.arange(N * H)
-    comps = comps.gather(1, log_post.topk(min(cfg.top_components, comps.shape[1]), dim=1).indices)
     cfg = final_cfg
-    # final E-step under the final camera and weights
-    _, chol, log_ev, snip, _ = _posteriors(pt, comps, yb, w, theta, scale, offset, cfg, chunk)
-    log_post = pt.log_weights[comps] + log_ev
+    comps = comps.gather(1, log_post.topk(min(cfg.top_components, comps.shape[1]), dim=1).indices)
+    # exact EM: the dense-covariance E-step, then the camera and the weights again
+    for _ in range(cfg.exact_iters):
+        _, x, _ = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk)
+        theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll)
+        half *= 0.6
+        if cfg.robust:
+            w = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)[1]
+    log_post, x, chol = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk)
     best = log_post.argmax(1)
-    x, comp, chol = snip[ar, best], comps[ar, best], chol[ar, best]
+    comp = comps[ar, best]
     resid = yb - project(x, theta, scale, offset, cfg.pitch, cfg.roll)
     obj = em_score(log_post[ar, best], w, mb, resid, cfg, out_std)
     full_resp = torch.zeros(N * H, K, dtype=dt)
     full_resp.scatter_(1, comps, torch.softmax(log_post, 1))
     inlier = w
-    if cfg.refine_steps:  # from the subspace MAP, which the exact prior density rates sanely
+    if cfg.refine_steps:  # from the EM's MAP, which the exact prior density rates sanely
         x, theta, scale, offset, obj = refine_map(prior, x, theta, scale, offset, yb, mb, out_std, cfg,
                                                   cfg.refine_steps)
         _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)
-    elif cfg.leftover_correction:
-        # only confident inliers pull the snippet: a half-believed outlier must not drag a joint
-        sure = (w > 0.9).to(dt)
-        x = residual_correction(pt, comp, x, yb, sure, theta, scale, offset, cfg.sigma, cfg.pitch, cfg.roll)
     return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, full_resp, chol)
 
 

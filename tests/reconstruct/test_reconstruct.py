@@ -11,7 +11,8 @@ from motionprior.camera import project, to_camera
 from motionprior.datasets import split_by_subject
 from motionprior.metrics import p_mpjpe
 from motionprior.reconstruct import ReconstructConfig, reconstruct
-from motionprior.reconstruct.posterior import PriorTensors, component_posteriors, residual_correction
+from motionprior.reconstruct.exact import SubspaceTensors, exact_posteriors
+from motionprior.reconstruct.posterior import PriorTensors
 from motionprior.reconstruct.stitch import blend
 from motionprior.synth import generate_dataset, generate_motion
 
@@ -42,58 +43,56 @@ def test_training_snippet_with_true_camera_has_near_zero_error(synth):
     cfg = PriorConfig(num_components=2, rank=40, kmeans_restarts=1, points_per_direction=0)
     prior = SnippetPrior(cfg, SnippetLayout()).fit(few)
     pt = PriorTensors.from_prior(prior)
+    st = SubspaceTensors.from_tensors(pt, dim=prior.dim)
     theta, s, v = torch.tensor([0.4], dtype=F64), torch.tensor([150.0], dtype=F64), torch.tensor([[300.0, 200.0]], dtype=F64)
     for i in (0, 17, 33):
         X = few[i].reshape(1, 220, 3)
         j = int(prior.predict(few[i : i + 1]))
         y = project(X, theta, s, v)
         w = torch.ones(1, 220, dtype=F64)
-        post = component_posteriors(pt, torch.tensor([[j]]), y, w, theta, s, v, sigma=0.1)
-        xr = residual_correction(pt, torch.tensor([j]), post.snippet[:, 0], y, w, theta, s, v, sigma=0.1)
-        err = (xr[0] - X[0]).norm(dim=-1).mean()
+        post = exact_posteriors(pt, st, torch.tensor([[j]]), y, w, theta, s, v, sigma=0.1)
+        err = (post.snippet[0, 0] - X[0]).norm(dim=-1).mean()
         assert float(err) < 0.005, float(err)  # metres: depth restored too
 
 
 def test_closed_form_posterior_equals_brute_force(synth):
     prior, x, _ = synth
     pt = PriorTensors.from_prior(prior)
+    st = SubspaceTensors.from_tensors(pt, dim=80)
     X = x[5:6].double().reshape(1, 220, 3)
     theta, s, v = torch.tensor([1.0], dtype=F64), torch.tensor([120.0], dtype=F64), torch.tensor([[10.0, 5.0]], dtype=F64)
     y = project(X, theta, s, v) + 0.5 * torch.randn(1, 220, 2, generator=torch.Generator().manual_seed(0), dtype=F64)
-    w = torch.ones(1, 220, dtype=F64)
+    w = torch.rand(1, 220, generator=torch.Generator().manual_seed(1), dtype=F64)
+    w[0, :20] = 0.0
     j = 2
-    post = component_posteriors(pt, torch.tensor([[j]]), y, w, theta, s, v, sigma=1.5)
-    # brute force: minimise the same negative log-posterior over the coefficients with LBFGS
-    M, mu, lam = pt.basis[j], pt.means[j], pt.variances[j]
-    from motionprior.camera import projection_matrix
-    Pm = projection_matrix(theta, s)[0]
-    Pu = projection_matrix(theta, torch.ones(1, dtype=F64))[0]
-    g = torch.einsum("ik,pkl,il->pi", Pu, pt.point_cov, Pu) * s[0] ** 2
-    Bm = torch.einsum("ik,pkr->pir", Pm, M)
-    var = 1.5 ** 2 + (pt.noise_var[j] * (g - (Bm * Bm).sum(-1))).clamp_min(0)
-    a = torch.zeros(M.shape[-1], dtype=F64, requires_grad=True)
-    opt = torch.optim.LBFGS([a], max_iter=500, tolerance_grad=1e-12, tolerance_change=1e-14, line_search_fn="strong_wolfe")
+    post = exact_posteriors(pt, st, torch.tensor([[j]]), y, w, theta, s, v, sigma=1.5)
+    # brute force: minimise the same negative log-posterior over the subspace coordinates
+    E, mu, Pi = st.E, pt.means[j], st.precision[j]
+    c = torch.zeros(E.shape[-1], dtype=F64, requires_grad=True)
+    opt = torch.optim.LBFGS([c], max_iter=1000, tolerance_grad=1e-12, tolerance_change=1e-15,
+                            line_search_fn="strong_wolfe")
 
     def closure():
         opt.zero_grad()
-        pred = (mu + M @ a) @ Pm.T + v[0]
-        loss = 0.5 * (((y[0] - pred) ** 2) / var).sum() + 0.5 * (a * a / lam).sum()
+        pred = project((mu + E @ c)[None], theta, s, v)[0]
+        loss = 0.5 * (w[0] * ((y[0] - pred) ** 2).sum(-1)).sum() / 1.5 ** 2 + 0.5 * c @ Pi @ c
         loss.backward()
         return loss
 
     opt.step(closure)
-    torch.testing.assert_close(post.coeff[0, 0], a.detach(), atol=1e-5, rtol=1e-5)
+    torch.testing.assert_close(post.snippet[0, 0], (mu + E @ c).detach(), atol=1e-6, rtol=1e-5)
 
 
 def test_gradients_of_the_posterior_are_finite(synth):
     prior, x, _ = synth
     pt = PriorTensors.from_prior(prior)
+    st = SubspaceTensors.from_tensors(pt, dim=80)
     X = x[:2].double().reshape(2, 220, 3)
     theta = torch.tensor([0.3, 2.0], dtype=F64, requires_grad=True)
     s = torch.tensor([100.0, 150.0], dtype=F64, requires_grad=True)
     v = torch.zeros(2, 2, dtype=F64, requires_grad=True)
     y = project(X, theta.detach(), s.detach(), v.detach())
-    post = component_posteriors(pt, torch.arange(8).expand(2, 8), y, torch.ones(2, 220, dtype=F64), theta, s, v, 2.0)
+    post = exact_posteriors(pt, st, torch.arange(8).expand(2, 8), y, torch.ones(2, 220, dtype=F64), theta, s, v, 2.0)
     post.log_evidence.sum().backward()
     for t in (theta, s, v):
         assert torch.isfinite(t.grad).all() and t.grad.abs().sum() > 0
@@ -223,7 +222,24 @@ def test_autograd_only_ablation_runs(synth, walk):
     assert res.joints3d.shape == (15, 20, 3) and torch.isfinite(res.joints3d).all()
 
 
-def test_fast_moment_e_step_equals_the_exact_one_without_leftover(synth):
+def _per_point_posterior(pt, j, y, mask, theta, s, v, sigma):
+    """Coefficient posterior of component ``j`` without leftover, summing over points directly."""
+    from motionprior.camera import projection_matrix
+
+    Pm = projection_matrix(theta, s)
+    Bm = torch.einsum("ik,pkr->pir", Pm, pt.basis[j])[mask]                 # (P_obs, 2, r)
+    r = (y - pt.means[j] @ Pm.T - v)[mask]
+    gram = torch.einsum("pir,pis->rs", Bm, Bm) / sigma ** 2 + torch.diag(1 / pt.variances[j])
+    h = torch.einsum("pir,pi->r", Bm, r) / sigma ** 2
+    coeff = torch.linalg.solve(gram, h)
+    n = 2 * int(mask.sum())
+    C = torch.einsum("pir,r,qjr->piqj", Bm, pt.variances[j], Bm).reshape(n, n) + sigma ** 2 * torch.eye(n, dtype=F64)
+    rr = r.reshape(-1)
+    log_ev = -0.5 * (rr @ torch.linalg.solve(C, rr) + torch.logdet(C) + n * math.log(2 * math.pi))
+    return coeff, log_ev
+
+
+def test_fast_moment_e_step_equals_a_per_point_sum_without_leftover(synth):
     import dataclasses
 
     from motionprior.reconstruct.posterior import PriorMoments, moment_posteriors
@@ -240,11 +256,33 @@ def test_fast_moment_e_step_equals_the_exact_one_without_leftover(synth):
     mask = torch.ones(3, 220, dtype=torch.bool)
     mask[1, 5:40] = False
     mask[2, 100] = False
-    K = prior.num_components
-    exact = component_posteriors(pt0, torch.arange(K).expand(3, K), y, mask.double(), th, s, v, 2.0)
     coeff, log_ev, _ = moment_posteriors(pt0, PriorMoments.from_tensors(pt0), y, mask, th, s, v, 2.0)
-    torch.testing.assert_close(coeff, exact.coeff, atol=1e-8, rtol=1e-8)
-    torch.testing.assert_close(log_ev, exact.log_evidence, atol=1e-6, rtol=1e-9)
+    for b in range(3):
+        for j in (0, 3, 7):
+            c_ref, ev_ref = _per_point_posterior(pt0, j, y[b], mask[b], th[b], s[b], v[b], 2.0)
+            torch.testing.assert_close(coeff[b, j], c_ref, atol=1e-8, rtol=1e-8)
+            torch.testing.assert_close(log_ev[b, j], ev_ref, atol=1e-6, rtol=1e-9)
+
+
+def test_screening_rank_moves_the_left_out_directions_into_the_leftover(synth):
+    from motionprior.reconstruct.posterior import PriorMoments, moment_posteriors
+
+    prior, x, _ = synth
+    pt = PriorTensors.from_prior(prior)
+    mom = PriorMoments.from_tensors(pt)
+    X = x[:2].double().reshape(2, 220, 3)
+    th, s, v = torch.tensor([0.3, 2.0], dtype=F64), torch.tensor([100.0, 150.0], dtype=F64), torch.zeros(2, 2, dtype=F64)
+    y = project(X, th, s, v)
+    mask = torch.ones(2, 220, dtype=torch.bool)
+    mask[0, :30] = False
+    full = moment_posteriors(pt, mom, y, mask, th, s, v, 2.0)
+    same = moment_posteriors(pt, mom, y, mask, th, s, v, 2.0, rank=prior.rank)
+    for a, b in zip(full, same):
+        torch.testing.assert_close(a, b)
+    coeff, log_ev, left = moment_posteriors(pt, mom, y, mask, th, s, v, 2.0, rank=5)
+    assert (coeff[..., 5:] == 0).all() and (coeff[..., :5] != 0).any()
+    assert (left >= full[2] - 1e-9).all() and (left > full[2]).any()  # left-out variance is added
+    assert torch.isfinite(log_ev).all()
 
 
 def test_prior_tensors_are_cached_until_the_prior_changes(synth):
@@ -253,6 +291,8 @@ def test_prior_tensors_are_cached_until_the_prior_changes(synth):
     prior = SnippetPrior.from_checkpoint(synth[0].checkpoint())
     a, _ = prior_tensors(prior)
     assert prior_tensors(prior)[0] is a
+    sub = prior_tensors(prior, 60)[2]
+    assert prior_tensors(prior, 60)[2] is sub and sub.E.shape[-1] == 60
     with torch.no_grad():
         prior.means.add_(1.0)
     b, _ = prior_tensors(prior)

@@ -1,0 +1,163 @@
+"""The accurate final E-step: each component's posterior with its dense covariance.
+
+Component ``j`` models a snippet as ``x ~ N(mu_j, S_j)`` with the dense covariance
+``S_j = M_j (Lambda_j - s_j^2) M_j^T + s_j^2 G``: its rank-r part plus a leftover shaped by the
+global covariance ``G`` that the prior whitens with. The leftover's correlations between points
+carry much of what a 2D view says about depth (on held-out CMU walks, dropping them doubles the
+error at the true camera), so this solve keeps them. It works in the ``d`` leading directions
+``E`` of ``G`` (``x = mu_j + E c``; the rest of ``G`` holds under 0.1 % of the variance at
+``d = 150`` on CMU), where every component is a full Gaussian with precision ``Pi_j``. The
+image term ``E^T H^T N^-1 H E`` is shared by all components and, like every sum over points,
+comes from precomputed moments minus the share of the points whose weight is not 1.
+
+The EM's camera search uses the cheaper
+:func:`~motionprior.reconstruct.posterior.moment_posteriors`.
+
+Shapes: ``B`` batch (snippets x hypotheses), ``C`` components per batch element, ``P = L * J``
+points, ``d`` the subspace dimension.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+
+from ..camera import projection_matrix
+from .posterior import PriorTensors
+
+#: Weights within this of 1 count as 1; smaller ones (missing, outliers) get an exact correction.
+WEIGHT_TOL = 1e-3
+
+
+@dataclass(frozen=True)
+class SubspaceTensors:
+    """The prior in the leading directions of its global covariance.
+
+    Attributes:
+        E: ``(P, 3, d)`` orthonormal directions (metres per unit ``c``).
+        precision: ``(K, d, d)`` ``Pi_j``, the inverse of ``E^T S_j E``.
+        logdet_cov: ``(K,)`` ``log det(E^T S_j E)``.
+        EE: ``(3, 3, d, d)`` ``sum_p E_pk E_pl^T``.
+        Emu: ``(K, 3, 3, d)`` ``sum_p E_pk mu_jpl``.
+        mumu: ``(K, 3, 3)`` ``sum_p mu_jpk mu_jpl``.
+    """
+
+    E: torch.Tensor
+    precision: torch.Tensor
+    logdet_cov: torch.Tensor
+    EE: torch.Tensor
+    Emu: torch.Tensor
+    mumu: torch.Tensor
+
+    @classmethod
+    def from_tensors(cls, pt: PriorTensors, dim: int = 150) -> "SubspaceTensors":
+        P = pt.means.shape[1]
+        G = pt.cov.reshape(3 * P, 3 * P)
+        evals, evecs = torch.linalg.eigh(G)
+        d = max(1, min(int(dim), 3 * P))
+        E = evecs[:, -d:].flip(1)                                              # (3P, d)
+        g = evals[-d:].flip(0)
+        M = pt.basis.reshape(pt.basis.shape[0], 3 * P, -1)                     # (K, 3P, r)
+        ME = M.transpose(1, 2) @ E                                             # (K, r, d)
+        s2 = pt.noise_var
+        lam = pt.variances - s2[:, None]
+        cov = torch.einsum("krd,kr,kre->kde", ME, lam, ME) + s2[:, None, None] * torch.diag(g)
+        L = torch.linalg.cholesky(cov)
+        eye = torch.eye(d, dtype=cov.dtype).expand_as(cov)
+        prec = torch.cholesky_solve(eye, L)
+        prec = 0.5 * (prec + prec.transpose(1, 2))
+        Ep = E.reshape(P, 3, d)
+        return cls(Ep, prec, 2.0 * torch.log(torch.diagonal(L, dim1=1, dim2=2)).sum(1),
+                   torch.einsum("pkd,ple->klde", Ep, Ep), torch.einsum("pkd,jpl->jkld", Ep, pt.means),
+                   torch.einsum("jpk,jpl->jkl", pt.means, pt.means))
+
+
+@dataclass
+class ExactPosterior:
+    """Attributes:
+        snippet: ``(B, C, P, 3)`` posterior means, metres, world canonical frame.
+        log_evidence: ``(B, C)`` ``log p(y | j, camera)``, nats (without ``log pi_j``).
+        chol: ``(B, C, d, d)`` Cholesky factor of the posterior precision of ``c``.
+    """
+
+    snippet: torch.Tensor
+    log_evidence: torch.Tensor
+    chol: torch.Tensor
+
+
+def exact_posteriors(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor, y: torch.Tensor,
+                     w: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor,
+                     sigma: float, pitch: float = 0.0, roll: float = 0.0) -> ExactPosterior:
+    """Posterior means and evidences of components ``comps`` under their dense covariances.
+
+    Args:
+        pt, st: the prior's :class:`PriorTensors` and :class:`SubspaceTensors`.
+        comps: ``(B, C)`` components per batch element.
+        y: ``(B, P, 2)`` pixels; w: ``(B, P)`` inlier weights in [0, 1] (0 = missing): a point's
+            noise variance is ``sigma^2 / w`` (weights within :data:`WEIGHT_TOL` of 1 count as 1).
+        theta, scale: ``(B,)`` radians, pixels per metre; offset ``(B, 2)`` pixels.
+        sigma: inlier noise, pixels.
+
+    Returns:
+        :class:`ExactPosterior`.
+    """
+    dt = pt.means.dtype
+    B, P = w.shape
+    y, w = y.to(dt), w.to(dt)
+    w = torch.where(w > 1 - WEIGHT_TOL, torch.ones_like(w), w.clamp_min(0))
+    s = scale.to(dt)
+    Pu = projection_matrix(theta.to(dt), torch.ones_like(s), pitch, roll)            # (B, 2, 3)
+    PtP = torch.einsum("bik,bil->bkl", Pu, Pu)
+    E = st.E
+    # weighted moments over points: full ones minus (1 - w) times the low-weight points' terms
+    img = torch.einsum("bkl,klde->bde", PtP, st.EE)                                  # (B, d, d)
+    Emu = torch.einsum("bkl,jkld->bjd", PtP, st.Emu)                                 # (B, K, d)
+    mumu = torch.einsum("bkl,jkl->bj", PtP, st.mumu)                                 # (B, K)
+    low = w < 1
+    if low.any():
+        rows = low.any(1).nonzero().flatten()
+        counts = low[rows].sum(1)
+        q = int(counts.max())
+        order = torch.sort(low[rows].to(torch.int8), dim=1, descending=True, stable=True).indices[:, :q]
+        dw = (1 - w[rows].gather(1, order)) * (torch.arange(q)[None] < counts[:, None]).to(dt)   # (R, q)
+        PE = torch.einsum("bik,bqkd->bqid", Pu[rows], E[order])                                # (R, q, 2, d)
+        Pmu = torch.einsum("bik,jbqk->bjqi", Pu[rows], pt.means[:, order])                      # (R, K, q, 2)
+        img[rows] -= torch.einsum("bqid,bq,bqie->bde", PE, dw, PE)
+        Emu[rows] -= torch.einsum("bqid,bq,bjqi->bjd", PE, dw, Pmu)
+        mumu[rows] -= torch.einsum("bjqi,bq,bjqi->bj", Pmu, dw, Pmu)
+    rows_b = torch.arange(B)[:, None]
+    Emu, mumu = Emu[rows_b, comps], mumu[rows_b, comps]                              # (B, C, d), (B, C)
+    yt = (y - offset.to(dt)[:, None]) * w[..., None]                                 # w (y - v)
+    z = torch.einsum("bik,bpi->bpk", Pu, yt).reshape(B, 3 * P)                      # H^T N y / s, x sigma^2
+    Ez = z @ E.reshape(3 * P, -1)                                                    # (B, d)
+    zmu = (z @ pt.means.reshape(pt.means.shape[0], 3 * P).T)[rows_b, comps]          # (B, C)
+    yy = (yt * (y - offset.to(dt)[:, None])).sum((1, 2))                            # sum w |y - v|^2
+    inv = 1.0 / sigma ** 2
+    Xi = st.precision[comps] + (inv * s[:, None, None, None] ** 2) * img[:, None]   # (B, C, d, d)
+    b = inv * s[:, None, None] * (Ez[:, None] - s[:, None, None] * Emu)             # (B, C, d)
+    quad = inv * (yy[:, None] - 2 * s[:, None] * zmu + s[:, None] ** 2 * mumu)
+    L = torch.linalg.cholesky(Xi)
+    u = torch.linalg.solve_triangular(L, b[..., None], upper=False)
+    c = torch.linalg.solve_triangular(L.transpose(-1, -2), u, upper=True)[..., 0]
+    on = w > 0
+    n_obs = 2.0 * on.to(dt).sum(1)
+    logdet_noise = 2.0 * torch.where(on, torch.log(sigma ** 2 / w.clamp_min(1e-300)), torch.zeros_like(w)).sum(1)
+    logdet = logdet_noise[:, None] + st.logdet_cov[comps] + 2.0 * torch.log(
+        torch.diagonal(L, dim1=-2, dim2=-1)).sum(-1)
+    log_evidence = -0.5 * (quad - (u[..., 0] ** 2).sum(-1) + logdet + n_obs[:, None] * math.log(2 * math.pi))
+    snippet = pt.means[comps] + torch.einsum("pkd,bcd->bcpk", E, c)
+    return ExactPosterior(snippet, log_evidence, L)
+
+
+def exact_point_variance(st: SubspaceTensors, chol: torch.Tensor) -> torch.Tensor:
+    """Posterior variance per point, ``(B, P)`` m^2 (trace of its 3x3 covariance over 3).
+
+    Args:
+        chol: ``(B, d, d)`` Cholesky factors of the posterior precision (of the chosen component).
+    """
+    P, _, d = st.E.shape
+    Et = st.E.reshape(3 * P, d).T.expand(chol.shape[0], d, 3 * P)
+    Z = torch.linalg.solve_triangular(chol, Et, upper=False)                        # L^-1 E^T
+    return (Z * Z).sum(1).reshape(-1, P, 3).mean(-1)
