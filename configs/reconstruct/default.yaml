@@ -18,5 +18,8 @@ closed_form: true     # false = autograd-only MAP (ablation; needs refine_steps 
 align_depth: true
 flip_weight: 200.0    # nats per m^2 of disagreement between overlapping snippets
 ground_contact: true
+fix_sliding: true     # also remove planted feet's sliding in the ground plane
+contact_smooth: 0.05  # s: smoothness time scale of the depth-slip correction
+slide_smooth: 0.05    # s: smoothness time scale of the sliding correction
 pitch: 0.0            # rad, known camera tilt
 roll: 0.0

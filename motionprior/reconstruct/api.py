@@ -121,12 +121,14 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
 
 
 def _ground_contact(joints: torch.Tensor, fps: float, cfg: ReconstructConfig):
-    """Detect foot contacts and remove the rigid slip along the line of sight."""
+    """Detect foot contacts, remove the rigid slip along the line of sight and (``fix_sliding``)
+    the sliding of planted feet."""
     from ..camera import world_to_camera
     from .contact import detect_contacts, remove_slip
 
     up = world_to_camera(torch.zeros((), dtype=joints.dtype), cfg.pitch, cfg.roll) @ torch.tensor(
         [0.0, 1.0, 0.0], dtype=joints.dtype)
     contacts = detect_contacts(joints, fps, up=up)
-    fixed = remove_slip(joints, contacts, fps, up=up)
+    fixed = remove_slip(joints, contacts, fps, up=up, smooth=cfg.contact_smooth, fix_sliding=cfg.fix_sliding,
+                        slide_smooth=cfg.slide_smooth, slide_ridge=0.0)
     return fixed.joints.to(joints.dtype), contacts

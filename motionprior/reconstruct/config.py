@@ -34,6 +34,10 @@ class ReconstructConfig:
         align_depth: align each snippet's depth offset to its neighbours before blending.
         flip_weight: weight of the overlap disagreement (per m^2) in the hypothesis choice.
         ground_contact: detect foot contacts and remove the slip along the line of sight.
+        fix_sliding: with ``ground_contact``, also remove the sliding of planted feet in the
+            ground plane by a smooth translation (it moves the body in the image by a little).
+        contact_smooth: seconds: time scale of the smoothness of the depth-slip correction.
+        slide_smooth: seconds: time scale of the smoothness of the sliding correction.
         pitch, roll: known camera tilt, radians.
     """
 
@@ -56,6 +60,9 @@ class ReconstructConfig:
     align_depth: bool = True
     flip_weight: float = 200.0
     ground_contact: bool = True
+    fix_sliding: bool = True
+    contact_smooth: float = 0.05
+    slide_smooth: float = 0.05
     pitch: float = 0.0
     roll: float = 0.0
 
@@ -73,6 +80,9 @@ class ReconstructConfig:
             (self.top_components >= 1, f"top_components must be >= 1; got {self.top_components!r}"),
             (self.exact_iters >= 0, f"exact_iters must be >= 0; got {self.exact_iters!r}"),
             (self.exact_dim >= 1, f"exact_dim must be >= 1; got {self.exact_dim!r}"),
+            (self.contact_smooth > 0 and self.slide_smooth >= 0,
+             f"contact_smooth must be > 0 and slide_smooth >= 0 seconds; got {self.contact_smooth!r}, "
+             f"{self.slide_smooth!r}"),
             (self.refine_steps >= 0, f"refine_steps must be >= 0; got {self.refine_steps!r}"),
             (self.closed_form or self.refine_steps > 0,
              "closed_form=False (autograd-only MAP) needs refine_steps > 0"),
