@@ -4,7 +4,9 @@
 
 Without ``--prior`` a prior (K = 32) is fitted on the built-in synthetic motions first. The
 sequence is a held-out synthetic walk rendered at a random yaw; rows: clean 2D and 20 % of the
-points missing in runs, then the scaling with T and with the number of components.
+points missing in runs, then the scaling with T and with the number of components, then the
+per-snippet solver against the autograd-only MAP (``--autograd-steps``) on one objective: eq. (2)
+(robust log-likelihood plus the mixture's log-density) at each window's best snippet, summed.
 """
 
 from __future__ import annotations
@@ -18,6 +20,11 @@ import torch
 from motionprior import PriorConfig, SnippetLayout, SnippetPrior, reconstruct, snippets_from_motions
 from motionprior.evaluation import render_case
 from motionprior.metrics import p_mpjpe
+from motionprior.reconstruct import ReconstructConfig
+from motionprior.reconstruct.api import window_starts
+from motionprior.reconstruct.posterior import prior_tensors
+from motionprior.reconstruct.robust import body_size
+from motionprior.reconstruct.solver import objective, solve_snippets
 from motionprior.synth import generate_dataset, generate_motion
 
 
@@ -40,6 +47,7 @@ def main() -> None:
     ap.add_argument("--prior", default=None, help="a SnippetPrior checkpoint (default: fit one on synthetic data)")
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--components", type=int, nargs="+", default=[8, 16, 32, 64])
+    ap.add_argument("--autograd-steps", type=int, nargs="+", default=[100, 300, 1000])
     args = ap.parse_args()
     motions = generate_dataset(num_subjects=12, motions_per_subject=8, num_frames=150, seed=0)
     prior = SnippetPrior.load(args.prior) if args.prior else _prior(32, motions)
@@ -61,6 +69,44 @@ def main() -> None:
         sec, res = _time(case.points2d, pk)
         err = 1000 * float(p_mpjpe(res.joints3d.double(), case.truth))
         print(f"{'scaling with K (clean, synthetic)':<34}{args.frames:>6}{K:>4}{sec:>9.2f}{args.frames / sec:>10.1f}{err:>12.1f}", flush=True)
+    compare_autograd(prior, case.points2d[: min(args.frames, 100)], args.autograd_steps)
+
+
+def _windows(points, L=11, stride=2):
+    starts = window_starts(points.shape[0], L, stride)
+    idx = starts[:, None] + torch.arange(L)[None]
+    y = points[idx].reshape(len(starts), -1, 2)
+    mask = torch.isfinite(y).all(-1)
+    return torch.nan_to_num(y), mask
+
+
+def _objective_of(prior, y, mask, cfg):
+    """Solve every window; eq. (2) at each window's best hypothesis, summed, and the seconds."""
+    pt, mom, st = prior_tensors(prior, cfg.exact_dim)
+    t0 = time.perf_counter()
+    hyp = solve_snippets(prior, pt, y, mask, cfg, mom=mom, st=st)
+    sec = time.perf_counter() - t0
+    ar = torch.arange(y.shape[0])
+    best = hyp.objective.argmax(1)
+    out_std = cfg.outlier_sigma * body_size(y.double(), mask)
+    with torch.no_grad():
+        obj = objective(prior, hyp.snippet[ar, best], y.double(), mask, hyp.theta[ar, best], hyp.scale[ar, best],
+                        hyp.offset[ar, best], cfg, out_std)
+    return float(obj.sum()), sec
+
+
+def compare_autograd(prior, points, steps_list) -> None:
+    """The EM solver against autograd-only MAP on the same windows and the same objective."""
+    y, mask = _windows(points)
+    print(f"\nper-snippet MAP on {y.shape[0]} windows: eq. (2) summed over windows (higher is better)")
+    print(f"{'solver':<34}{'seconds':>9}{'objective':>14}")
+    ours, sec = _objective_of(prior, y, mask, ReconstructConfig())
+    print(f"{'EM + exact E-step (default)':<34}{sec:>9.2f}{ours:>14.1f}", flush=True)
+    for steps in steps_list:
+        cfg = ReconstructConfig(closed_form=False, refine_steps=steps)
+        obj, sec_a = _objective_of(prior, y, mask, cfg)
+        print(f"{f'autograd-only, {steps} Adam steps':<34}{sec_a:>9.2f}{obj:>14.1f}"
+              f"   ({sec_a / sec:.1f}x the time; {'>=' if ours >= obj else '<'} ours)", flush=True)
 
 
 if __name__ == "__main__":

@@ -108,23 +108,33 @@ class Scores:
     bone_std: float
     flips: float
     fps: float
+    coverage: float = float("nan")
 
-    HEADER = ("MPJPE", "N-MPJPE", "P-MPJPE", "rigid", "accel", "skate", "bone sd", "flips %", "fps")
+    HEADER = ("MPJPE", "N-MPJPE", "P-MPJPE", "rigid", "accel mm/s²", "skate m/s", "bone sd", "flips %",
+              "in 2σ %", "fps")
 
     def row(self) -> tuple[str, ...]:
         return (f"{self.mpjpe:.1f}", f"{self.n_mpjpe:.1f}", f"{self.p_mpjpe:.1f}", f"{self.rigid:.1f}",
                 f"{self.accel:.1f}", f"{self.skating:.3f}", f"{self.bone_std:.1f}", f"{100 * self.flips:.1f}",
-                f"{self.fps:.0f}")
+                "–" if self.coverage != self.coverage else f"{100 * self.coverage:.1f}", f"{self.fps:.0f}")
 
 
-def score(preds: list[torch.Tensor], cases: list[Case], seconds: float) -> Scores:
-    """Average the metrics of :mod:`motionprior.metrics` over cases (metres in, mm out)."""
+def score(preds: list, cases: list[Case], seconds: float) -> Scores:
+    """Average the metrics of :mod:`motionprior.metrics` over cases (metres in, mm out).
+
+    ``preds`` holds ``(T, J, 3)`` joints per case, or ``(joints, std)`` pairs from a method that
+    predicts its uncertainty (``std`` ``(T, J)``), which adds the 2-sigma coverage.
+    """
     from . import metrics
     from .reconstruct.contact import detect_contacts
 
-    acc: dict[str, list[float]] = {k: [] for k in ("mpjpe", "n", "p", "rigid", "accel", "skate", "bone", "flip")}
+    acc: dict[str, list[float]] = {k: [] for k in ("mpjpe", "n", "p", "rigid", "accel", "skate", "bone", "flip",
+                                                   "cover")}
     frames = 0
     for pred, case in zip(preds, cases):
+        if isinstance(pred, tuple):
+            pred, std = pred
+            acc["cover"].append(float(metrics.uncertainty_coverage(pred, case.truth, std)))
         pred = pred.to(torch.float64)
         t = case.truth
         frames += t.shape[0]
@@ -138,10 +148,10 @@ def score(preds: list[torch.Tensor], cases: list[Case], seconds: float) -> Score
         acc["skate"].append(float(metrics.foot_skating(pred, contacts, case.fps, up=1)))
         acc["bone"].append(float(metrics.bone_length_std(pred)))
         acc["flip"].append(float(metrics.flip_share(pred, t)))
-    mean = {k: float(np.mean(v)) for k, v in acc.items()}
+    mean = {k: float(np.mean(v)) if v else float("nan") for k, v in acc.items()}
     return Scores(1000 * mean["mpjpe"], 1000 * mean["n"], 1000 * mean["p"], 1000 * mean["rigid"],
                   1000 * mean["accel"], mean["skate"], 1000 * mean["bone"], mean["flip"],
-                  frames / max(seconds, 1e-9))
+                  frames / max(seconds, 1e-9), mean["cover"])
 
 
 def markdown_table(results: dict[str, dict[str, Scores]]) -> str:

@@ -127,3 +127,27 @@ def flip_share(pred, true) -> torch.Tensor:
     """Share of frames whose P-MPJPE exceeds twice the sequence median (left/right or depth flips)."""
     per_frame = p_mpjpe_per_frame(pred, true)
     return (per_frame > 2.0 * per_frame.median()).double().mean()
+
+
+def uncertainty_coverage(pred, true, std, k: float = 2.0) -> torch.Tensor:
+    """Share of joints whose error lies within ``k`` predicted standard deviations.
+
+    The error is a joint's distance after the per-frame Procrustes alignment of
+    :func:`p_mpjpe` (the posterior describes the pose, not the camera); its predicted spread is
+    the RMS radius ``sqrt(trace Sigma) = sqrt(3) * std`` of the joint's posterior. A calibrated
+    posterior puts 95 % (all variance along one axis) to 99 % (isotropic) of joints inside
+    ``k = 2``.
+
+    Args:
+        pred, true: ``(T, J, 3)``; std: ``(T, J)`` per-axis posterior std
+            (:attr:`~motionprior.Reconstruction.joint_std`), same units.
+
+    Returns:
+        A scalar in [0, 1].
+    """
+    pred, true = _check(pred, true)
+    std = torch.as_tensor(std, dtype=torch.float64)
+    if std.shape != pred.shape[:2]:
+        raise MotionPriorError(f"expected std of shape {tuple(pred.shape[:2])}; got {tuple(std.shape)}")
+    err = per_joint_error(similarity_align(pred, true), true)
+    return (err <= k * 3 ** 0.5 * std).double().mean()

@@ -1,5 +1,6 @@
 import math
 
+import pytest
 import torch
 
 from motionprior import metrics
@@ -57,3 +58,17 @@ def test_acceleration_bones_skating_and_flips():
     assert float(metrics.flip_share(flipped, true)) > float(metrics.flip_share(noisy, true))
     per_frame = metrics.p_mpjpe_per_frame(flipped, true)
     assert int(per_frame.argmax()) == 5 and per_frame[5] > 2 * per_frame.median()
+
+
+def test_uncertainty_coverage_of_a_calibrated_gaussian():
+    from motionprior.metrics import uncertainty_coverage
+
+    g = torch.Generator().manual_seed(0)
+    true = torch.randn(400, 20, 3, generator=g, dtype=torch.float64)
+    std = torch.full((400, 20), 0.01, dtype=torch.float64)
+    pred = true + 0.01 * torch.randn(400, 20, 3, generator=g, dtype=torch.float64)
+    share = float(uncertainty_coverage(pred, true, std))
+    assert 0.98 < share < 1.0  # isotropic: P(chi2_3 <= 12) = 0.993
+    assert float(uncertainty_coverage(pred, true, std / 4)) < 0.5  # overconfident
+    with pytest.raises(Exception, match="std of shape"):
+        uncertainty_coverage(pred, true, std[:, :5])

@@ -50,11 +50,15 @@ def _methods(cfg, train, prior):
     """name -> callable(points2d) -> joints3d, built lazily so unused baselines cost nothing."""
     rc = ReconstructConfig(**OmegaConf.to_container(cfg.reconstruct, resolve=True))
     prior_cfg = OmegaConf.to_container(cfg.prior, resolve=True)
+    def ours(p, **options):
+        res = reconstruct(p, prior, config=rc, **options)
+        return res.joints3d, res.joint_std
+
     makers = {
-        "ours": lambda: (lambda p: reconstruct(p, prior, config=rc).joints3d),
-        "ours_no_robust": lambda: (lambda p: reconstruct(p, prior, config=rc, robust=False).joints3d),
-        "ours_no_alignment": lambda: (lambda p: reconstruct(p, prior, config=rc, align_depth=False).joints3d),
-        "ours_no_contact": lambda: (lambda p: reconstruct(p, prior, config=rc, ground_contact=False).joints3d),
+        "ours": lambda: ours,
+        "ours_no_robust": lambda: (lambda p: ours(p, robust=False)),
+        "ours_no_alignment": lambda: (lambda p: ours(p, align_depth=False)),
+        "ours_no_contact": lambda: (lambda p: ours(p, ground_contact=False)),
         "autograd_only": lambda: (lambda p: reconstruct(p, prior, config=rc, closed_form=False,
                                                         refine_steps=int(cfg.autograd_steps)).joints3d),
         "single_gaussian": lambda: (lambda g: (lambda p: reconstruct(p, g, config=rc).joints3d))(
@@ -113,7 +117,10 @@ def evaluate(cfg: DictConfig, writer=None) -> dict:
         writer.add_text("evaluation", table, 0)
         for variant, ms in results.items():
             for name, s in ms.items():
-                writer.add_scalar(f"p_mpjpe_mm/{variant}/{name}", s.p_mpjpe, 0)
+                for field in ("mpjpe", "p_mpjpe", "accel", "skating", "bone_std", "flips", "coverage", "fps"):
+                    value = getattr(s, field)
+                    if value == value:  # not NaN
+                        writer.add_scalar(f"{field}/{variant}/{name}", value, 0)
     print(f"table: {cfg.table}")
     return results
 
