@@ -106,7 +106,7 @@ def compare_autograd(prior, points, steps_list) -> None:
         cfg = ReconstructConfig(closed_form=False, refine_steps=steps)
         obj, sec_a = _objective_of(prior, y, mask, cfg)
         print(f"{f'autograd-only, {steps} Adam steps':<34}{sec_a:>9.2f}{obj:>14.1f}"
-              f"   ({sec_a / sec:.1f}x the time; {'>=' if ours >= obj else '<'} ours)", flush=True)
+              f"   ({sec_a / sec:.1f}x the time; ours {'higher' if ours >= obj else 'lower'})", flush=True)
 
 
 if __name__ == "__main__":
