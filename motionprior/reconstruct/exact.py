@@ -77,20 +77,38 @@ class SubspaceTensors:
 @dataclass
 class ExactPosterior:
     """Attributes:
-        snippet: ``(B, C, P, 3)`` posterior means, metres, world canonical frame.
+        coeff: ``(B, C, d)`` posterior means of ``c``; :func:`subspace_snippets` turns them
+            into snippets (only for the components kept, which saves most of the cost).
         log_evidence: ``(B, C)`` ``log p(y | j, camera)``, nats (without ``log pi_j``).
         chol: ``(B, C, d, d)`` Cholesky factor of the posterior precision of ``c``.
     """
 
-    snippet: torch.Tensor
+    coeff: torch.Tensor
     log_evidence: torch.Tensor
     chol: torch.Tensor
+
+
+def subspace_snippets(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor, coeff: torch.Tensor) -> torch.Tensor:
+    """Snippets ``mu_j + E c``: ``comps (...)``, ``coeff (..., d)`` -> ``(..., P, 3)`` metres."""
+    return pt.means[comps] + torch.einsum("pkd,...d->...pk", st.E, coeff)
 
 
 def exact_posteriors(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor, y: torch.Tensor,
                      w: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor,
                      sigma: float, pitch: float = 0.0, roll: float = 0.0) -> ExactPosterior:
     """Posterior means and evidences of components ``comps`` under their dense covariances.
+
+    Example:
+        >>> import torch, motionprior as mp
+        >>> from motionprior.reconstruct.posterior import PriorTensors
+        >>> x = torch.randn(200, 660, dtype=torch.float64, generator=torch.Generator().manual_seed(0))
+        >>> prior = mp.SnippetPrior(mp.PriorConfig(num_components=2, rank=5, kmeans_restarts=1)).fit(x)
+        >>> pt = PriorTensors.from_prior(prior); st = SubspaceTensors.from_tensors(pt, dim=40)
+        >>> y = torch.zeros(1, 220, 2, dtype=torch.float64); w = torch.ones(1, 220, dtype=torch.float64)
+        >>> one = torch.ones(1, dtype=torch.float64)
+        >>> post = exact_posteriors(pt, st, torch.tensor([[0, 1]]), y, w, one, 100 * one, 0 * y[:, 0], 2.0)
+        >>> post.coeff.shape, post.log_evidence.shape
+        (torch.Size([1, 2, 40]), torch.Size([1, 2]))
 
     Args:
         pt, st: the prior's :class:`PriorTensors` and :class:`SubspaceTensors`.
@@ -147,8 +165,7 @@ def exact_posteriors(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor,
     logdet = logdet_noise[:, None] + st.logdet_cov[comps] + 2.0 * torch.log(
         torch.diagonal(L, dim1=-2, dim2=-1)).sum(-1)
     log_evidence = -0.5 * (quad - (u[..., 0] ** 2).sum(-1) + logdet + n_obs[:, None] * math.log(2 * math.pi))
-    snippet = pt.means[comps] + torch.einsum("pkd,bcd->bcpk", E, c)
-    return ExactPosterior(snippet, log_evidence, L)
+    return ExactPosterior(c, log_evidence, L)
 
 
 def exact_point_variance(st: SubspaceTensors, chol: torch.Tensor) -> torch.Tensor:

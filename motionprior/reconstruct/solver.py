@@ -10,7 +10,7 @@ import torch
 from ..camera import project
 from .camera_fit import fit_scale_offset, refine_yaw
 from .config import ReconstructConfig
-from .exact import SubspaceTensors, exact_posteriors
+from .exact import SubspaceTensors, exact_posteriors, subspace_snippets
 from .posterior import PriorMoments, PriorTensors, moment_posteriors
 from .refine import refine_map
 from .robust import body_size, point_log_likelihood
@@ -61,7 +61,7 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk):
         best = log_post.argmax(1)
         ar = torch.arange(len(best))
         lp.append(log_post)
-        snip.append(post.snippet[ar, best])
+        snip.append(subspace_snippets(pt, st, comps[c][ar, best], post.coeff[ar, best]))
         chol.append(post.chol[ar, best])
     return torch.cat(lp), torch.cat(snip), torch.cat(chol)
 

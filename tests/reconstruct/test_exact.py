@@ -7,7 +7,7 @@ import torch
 
 from motionprior import PriorConfig, SnippetLayout, SnippetPrior, snippets_from_motions
 from motionprior.camera import project, projection_matrix
-from motionprior.reconstruct.exact import SubspaceTensors, exact_point_variance, exact_posteriors
+from motionprior.reconstruct.exact import SubspaceTensors, exact_point_variance, exact_posteriors, subspace_snippets
 from motionprior.reconstruct.posterior import PriorTensors
 from motionprior.synth import generate_dataset
 
@@ -61,7 +61,7 @@ def test_exact_posterior_equals_dense_gaussian_conditioning(prior_and_snippets, 
         for c in range(2):
             j = int(comps[b, c])
             mean, log_ev, var = _dense(prior, j, y[b], w[b], theta[b], s[b], v[b], 2.0, pitch, roll)
-            torch.testing.assert_close(post.snippet[b, c], mean, rtol=1e-5, atol=1e-6)
+            torch.testing.assert_close(subspace_snippets(pt, st, comps[b, c], post.coeff[b, c]), mean, rtol=1e-5, atol=1e-6)
             torch.testing.assert_close(post.log_evidence[b, c], log_ev, rtol=1e-7, atol=1e-5)
             pv = exact_point_variance(st, post.chol[b, c][None])[0]
             torch.testing.assert_close(pv, var, rtol=1e-4, atol=1e-8)

@@ -11,7 +11,7 @@ from motionprior.camera import project, to_camera
 from motionprior.datasets import split_by_subject
 from motionprior.metrics import p_mpjpe
 from motionprior.reconstruct import ReconstructConfig, reconstruct
-from motionprior.reconstruct.exact import SubspaceTensors, exact_posteriors
+from motionprior.reconstruct.exact import SubspaceTensors, exact_posteriors, subspace_snippets
 from motionprior.reconstruct.posterior import PriorTensors
 from motionprior.reconstruct.stitch import blend
 from motionprior.synth import generate_dataset, generate_motion
@@ -51,7 +51,7 @@ def test_training_snippet_with_true_camera_has_near_zero_error(synth):
         y = project(X, theta, s, v)
         w = torch.ones(1, 220, dtype=F64)
         post = exact_posteriors(pt, st, torch.tensor([[j]]), y, w, theta, s, v, sigma=0.1)
-        err = (post.snippet[0, 0] - X[0]).norm(dim=-1).mean()
+        err = (subspace_snippets(pt, st, torch.tensor(j), post.coeff[0, 0]) - X[0]).norm(dim=-1).mean()
         assert float(err) < 0.005, float(err)  # metres: depth restored too
 
 
@@ -80,7 +80,7 @@ def test_closed_form_posterior_equals_brute_force(synth):
         return loss
 
     opt.step(closure)
-    torch.testing.assert_close(post.snippet[0, 0], (mu + E @ c).detach(), atol=1e-6, rtol=1e-5)
+    torch.testing.assert_close(post.coeff[0, 0], c.detach(), atol=1e-6, rtol=1e-5)
 
 
 def test_gradients_of_the_posterior_are_finite(synth):
