@@ -21,7 +21,7 @@ from motionprior import PriorConfig, SnippetLayout, SnippetPrior, reconstruct, s
 from motionprior.evaluation import render_case
 from motionprior.metrics import p_mpjpe
 from motionprior.reconstruct import ReconstructConfig
-from motionprior.reconstruct.api import window_starts
+from motionprior.reconstruct.api import cut_windows
 from motionprior.reconstruct.posterior import prior_tensors
 from motionprior.reconstruct.robust import body_size
 from motionprior.reconstruct.solver import objective, solve_snippets
@@ -72,14 +72,6 @@ def main() -> None:
     compare_autograd(prior, case.points2d[: min(args.frames, 100)], args.autograd_steps)
 
 
-def _windows(points, L=11, stride=2):
-    starts = window_starts(points.shape[0], L, stride)
-    idx = starts[:, None] + torch.arange(L)[None]
-    y = points[idx].reshape(len(starts), -1, 2)
-    mask = torch.isfinite(y).all(-1)
-    return torch.nan_to_num(y), mask
-
-
 def _objective_of(prior, y, mask, cfg):
     """Solve every window; eq. (2) at each window's best hypothesis, summed, and the seconds."""
     pt, mom, st = prior_tensors(prior, cfg.exact_dim)
@@ -97,7 +89,7 @@ def _objective_of(prior, y, mask, cfg):
 
 def compare_autograd(prior, points, steps_list) -> None:
     """The EM solver against autograd-only MAP on the same windows and the same objective."""
-    y, mask = _windows(points)
+    _, y, mask = cut_windows(points, torch.isfinite(points).all(-1), 11, ReconstructConfig().stride)
     print(f"\nper-snippet MAP on {y.shape[0]} windows: eq. (2) summed over windows (higher is better)")
     print(f"{'solver':<34}{'seconds':>9}{'objective':>14}")
     ours, sec = _objective_of(prior, y, mask, ReconstructConfig())

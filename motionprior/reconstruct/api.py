@@ -13,7 +13,7 @@ from .config import ReconstructConfig
 from .exact import exact_point_variance
 from .posterior import prior_tensors
 from .result import Reconstruction
-from .solver import solve_snippets
+from .solver import chunks, solve_snippets
 from .stitch import align_depths, blend, camera_points, choose_hypotheses, transition_costs
 
 
@@ -50,6 +50,19 @@ def window_starts(num_frames: int, length: int, stride: int) -> torch.Tensor:
     return torch.tensor(starts)
 
 
+def cut_windows(points: torch.Tensor, mask: torch.Tensor, length: int, stride: int):
+    """Cut ``(T, J, 2)`` points and their ``(T, J)`` mask into overlapping windows.
+
+    Returns:
+        ``(starts (N,), y (N, L*J, 2), mask (N, L*J))``; missing points of ``y`` are 0.
+    """
+    starts = window_starts(points.shape[0], length, stride)
+    idx = starts[:, None] + torch.arange(length)[None]                  # (N, L)
+    m = mask[idx].reshape(len(starts), -1)
+    y = points[idx].reshape(len(starts), -1, 2)
+    return starts, torch.where(m[..., None], y, torch.zeros_like(y)), m
+
+
 def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | None = None,
                 **options) -> Reconstruction:
     """Lift 2D body points to 3D with the snippet prior (MAP of paper eq. 2 per snippet, stitched).
@@ -80,11 +93,7 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     if T_pad > T:  # too short for one snippet: the missing frames are left to the prior
         pts = torch.cat([pts, torch.full((T_pad - T, NUM_JOINTS, 2), float("nan"), dtype=pts.dtype)])
         mask = torch.cat([mask, torch.zeros(T_pad - T, NUM_JOINTS, dtype=torch.bool)])
-    starts = window_starts(T_pad, L, cfg.stride)
-    idx = starts[:, None] + torch.arange(L)[None]                       # (N, L)
-    y = pts[idx].reshape(len(starts), L * NUM_JOINTS, 2)
-    m = mask[idx].reshape(len(starts), L * NUM_JOINTS)
-    y = torch.where(m[..., None], y, torch.zeros_like(y))
+    starts, y, m = cut_windows(pts, mask, L, cfg.stride)
     pt, mom, st = prior_tensors(prior, cfg.exact_dim)
     hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom, st=st)
     N, H = hyp.theta.shape
@@ -101,8 +110,8 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     z = align_depths(chosen, starts, cfg.align_depth)
     chosen = chosen.clone()
     chosen[..., 2] += z[:, None, None]
-    var = torch.cat([exact_point_variance(st, hyp.chol[ar[c], path[c]]) for c in
-                     (slice(i, i + 32) for i in range(0, N, 32))]).reshape(N, L, NUM_JOINTS)
+    var = torch.cat([exact_point_variance(st, hyp.chol[ar[c], path[c]])
+                     for c in chunks(N, 32)]).reshape(N, L, NUM_JOINTS)
     var = var * (s_n / s_ref)[:, None, None] ** 2
     joints, joint_var = blend(chosen, starts, T_pad, var)
     inlier, _ = blend(hyp.inlier[ar, path].reshape(N, L, NUM_JOINTS), starts, T_pad)

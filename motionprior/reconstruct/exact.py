@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import torch
 
 from ..camera import projection_matrix
-from .posterior import PriorTensors
+from .posterior import PriorTensors, flagged_points
 
 #: Weights within this of 1 count as 1; smaller ones (missing, outliers) get an exact correction.
 WEIGHT_TOL = 1e-3
@@ -135,11 +135,8 @@ def exact_posteriors(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor,
     mumu = torch.einsum("bkl,jkl->bj", PtP, st.mumu)                                 # (B, K)
     low = w < 1
     if low.any():
-        rows = low.any(1).nonzero().flatten()
-        counts = low[rows].sum(1)
-        q = int(counts.max())
-        order = torch.sort(low[rows].to(torch.int8), dim=1, descending=True, stable=True).indices[:, :q]
-        dw = (1 - w[rows].gather(1, order)) * (torch.arange(q)[None] < counts[:, None]).to(dt)   # (R, q)
+        rows, order, valid = flagged_points(low)
+        dw = (1 - w[rows].gather(1, order)) * valid.to(dt)                                     # (R, q)
         PE = torch.einsum("bik,bqkd->bqid", Pu[rows], E[order])                                # (R, q, 2, d)
         Pmu = torch.einsum("bik,jbqk->bjqi", Pu[rows], pt.means[:, order])                      # (R, K, q, 2)
         img[rows] -= torch.einsum("bqid,bq,bqie->bde", PE, dw, PE)

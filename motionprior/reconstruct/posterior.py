@@ -59,6 +59,23 @@ class PriorTensors:
                    prior.noise_var.to(dtype), blocks, G.reshape(P, 3, P, 3))
 
 
+def flagged_points(flag: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The flagged points of every row that has any, padded to the longest list.
+
+    Args:
+        flag: ``(B, P)`` bool.
+
+    Returns:
+        ``(rows (R,), order (R, q), valid (R, q) bool)``: the rows with a flagged point, the
+        point indices (flagged first) and which of them are flagged rather than padding.
+    """
+    rows = flag.any(1).nonzero().flatten()
+    counts = flag[rows].sum(1)
+    q = int(counts.max())
+    order = torch.sort(flag[rows].to(torch.int8), dim=1, descending=True, stable=True).indices[:, :q]
+    return rows, order, torch.arange(q)[None] < counts[:, None]
+
+
 @dataclass(frozen=True)
 class PriorMoments:
     """Sums over points of products of the prior's per-point tensors, for the fast E-step.
@@ -123,12 +140,8 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     mumu = torch.einsum("bkl,jkl->bj", PtP, mom.mumu)[rows_b, comps]
     gsum = torch.einsum("bkl,kl->b", PtP, mom.G)
     if missing.any():
-        rows = missing.any(1).nonzero().flatten()
-        counts = missing[rows].sum(1)
-        q = int(counts.max())
-        # the missing points of each row, padded to the longest list with weight 0
-        order = torch.sort(missing[rows].to(torch.int8), dim=1, descending=True, stable=True).indices[:, :q]
-        mw = (torch.arange(q)[None] < counts[:, None]).to(dt)                                  # (R, q)
+        rows, order, valid = flagged_points(missing)
+        mw = valid.to(dt)                                                                      # (R, q)
         cr = comps[rows]                                                                       # (R, C)
         Mq = pt.basis[cr[:, :, None], order[:, None, :]]                                       # (R, C, q, 3, r)
         muq = pt.means[cr[:, :, None], order[:, None, :]]                                      # (R, C, q, 3)

@@ -43,7 +43,8 @@ class Hypotheses:
     chol: torch.Tensor
 
 
-def _chunks(n: int, size: int):
+def chunks(n: int, size: int):
+    """Slices of ``range(n)`` of at most ``size`` elements."""
     for s in range(0, n, size):
         yield slice(s, min(n, s + size))
 
@@ -54,7 +55,7 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk):
     Returns ``(log_post (B, C), snippet (B, P, 3), chol (B, d, d))``.
     """
     lp, snip, chol = [], [], []
-    for c in _chunks(y.shape[0], chunk):
+    for c in chunks(y.shape[0], chunk):
         post = exact_posteriors(pt, st, comps[c], y[c], w[c], theta[c], scale[c], offset[c], cfg.sigma,
                                 cfg.pitch, cfg.roll)
         log_post = pt.log_weights[comps[c]] + post.log_evidence
@@ -69,7 +70,7 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk):
 def _moments(pt, mom, comps, y, mask, theta, scale, offset, cfg, chunk, rank=None):
     """:func:`moment_posteriors` in chunks over the batch, concatenated."""
     parts = [moment_posteriors(pt, mom, y[c], mask[c], theta[c], scale[c], offset[c], cfg.sigma,
-                               cfg.pitch, cfg.roll, comps[c], rank) for c in _chunks(y.shape[0], 8 * chunk)]
+                               cfg.pitch, cfg.roll, comps[c], rank) for c in chunks(y.shape[0], 8 * chunk)]
     return tuple(torch.cat([p[i] for p in parts]) for i in range(3))
 
 

@@ -18,37 +18,30 @@ from __future__ import annotations
 import numpy as np
 
 
-def rot_x(a: np.ndarray) -> np.ndarray:
-    """``(..., 3, 3)`` rotation by ``a`` about +x: +y turns towards +z."""
+def _axis_rotation(a: np.ndarray, i: int, j: int) -> np.ndarray:
+    """``(..., 3, 3)`` rotation by ``a`` in the plane of axes ``i -> j`` (the third axis fixed)."""
     a = np.asarray(a, np.float64)
     c, s = np.cos(a), np.sin(a)
     R = np.zeros(a.shape + (3, 3))
-    R[..., 0, 0] = 1.0
-    R[..., 1, 1], R[..., 1, 2] = c, -s
-    R[..., 2, 1], R[..., 2, 2] = s, c
+    R[..., 3 - i - j, 3 - i - j] = 1.0
+    R[..., i, i], R[..., i, j] = c, -s
+    R[..., j, i], R[..., j, j] = s, c
     return R
+
+
+def rot_x(a: np.ndarray) -> np.ndarray:
+    """``(..., 3, 3)`` rotation by ``a`` about +x: +y turns towards +z."""
+    return _axis_rotation(a, 1, 2)
 
 
 def rot_y(a: np.ndarray) -> np.ndarray:
     """``(..., 3, 3)`` rotation by ``a`` about +y (up): +z turns towards +x."""
-    a = np.asarray(a, np.float64)
-    c, s = np.cos(a), np.sin(a)
-    R = np.zeros(a.shape + (3, 3))
-    R[..., 1, 1] = 1.0
-    R[..., 0, 0], R[..., 0, 2] = c, s
-    R[..., 2, 0], R[..., 2, 2] = -s, c
-    return R
+    return _axis_rotation(a, 2, 0)
 
 
 def rot_z(a: np.ndarray) -> np.ndarray:
     """``(..., 3, 3)`` rotation by ``a`` about +z: +x turns towards +y."""
-    a = np.asarray(a, np.float64)
-    c, s = np.cos(a), np.sin(a)
-    R = np.zeros(a.shape + (3, 3))
-    R[..., 2, 2] = 1.0
-    R[..., 0, 0], R[..., 0, 1] = c, -s
-    R[..., 1, 0], R[..., 1, 1] = s, c
-    return R
+    return _axis_rotation(a, 0, 1)
 
 
 def swing(ax: np.ndarray, az: np.ndarray) -> np.ndarray:
