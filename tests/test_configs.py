@@ -12,8 +12,17 @@ PRIMARY = sorted(p.stem for p in CONFIGS.glob("*.yaml"))
 
 
 def test_groups_exist():
-    assert {"data", "prior", "logger", "reconstruct"} <= set(GROUPS)
-    assert {"fit_prior", "evaluate"} <= set(PRIMARY)
+    assert {"data", "prior", "logger", "reconstruct", "tracker"} <= set(GROUPS)
+    assert {"fit_prior", "evaluate", "track"} <= set(PRIMARY)
+
+
+@pytest.mark.parametrize("option", GROUPS["tracker"])
+def test_tracker_configs_build_the_dataclass(option):
+    from motionprior.tracker import TrackerConfig
+
+    with initialize_config_dir(config_dir=str(CONFIGS / "tracker"), version_base="1.3"):
+        cfg = compose(config_name=option)
+    TrackerConfig(**OmegaConf.to_container(cfg, resolve=True))
 
 
 @pytest.mark.parametrize("option", GROUPS["reconstruct"])
@@ -34,7 +43,7 @@ def test_every_config_composes(primary, group, option, monkeypatch, tmp_path):
         if group not in base:
             pytest.skip(f"{primary} does not use the {group}/ group")
         overrides = [f"{group}={option}", f"logger.log_dir={tmp_path}/tb"]
-        for key, value in (("checkpoint", f"{tmp_path}/p.pt"), ("table", f"{tmp_path}/t.md")):
+        for key, value in (("checkpoint", f"{tmp_path}/p.pt"), ("table", f"{tmp_path}/t.md"), ("out", f"{tmp_path}/o")):
             if key in base:
                 overrides.append(f"{key}={value}")
         if group == "data" and option == "folder":

@@ -9,6 +9,7 @@ Example:
 
 from .body import HEIGHT_RANGE, Body, Pose, forward_kinematics, random_body
 from .motions import MOTION_KINDS, generate_dataset, generate_motion
+from .video import SyntheticVideo, render_video, write_video
 
-__all__ = ["HEIGHT_RANGE", "MOTION_KINDS", "Body", "Pose", "forward_kinematics",
-           "generate_dataset", "generate_motion", "random_body"]
+__all__ = ["HEIGHT_RANGE", "MOTION_KINDS", "Body", "Pose", "SyntheticVideo", "forward_kinematics",
+           "generate_dataset", "generate_motion", "random_body", "render_video", "write_video"]

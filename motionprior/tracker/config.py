@@ -1,0 +1,86 @@
+"""Options of :func:`motionprior.track` (the Hydra group ``tracker/`` mirrors them)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+from ..errors import MotionPriorError
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Attributes:
+        template_size: ``(h, w)`` template pixels of every part (``w`` along the part).
+        levels: image pyramid levels, fitted coarse to fine.
+        iterations: LBFGS iterations per level.
+        template_frames: frames averaged into every part's template (1: Ju et al.'s single
+            previous frame).
+        anchor_weight: weight of the first frame's appearance in every template, relative to
+            one recent frame (0: none): keeps slow drift from rewriting the templates.
+        noise: image noise level of the robust (Geman-McClure) residual, in [0, 1] grey levels.
+        support_maps: weight every part's pixels by their visibility under the depth order.
+        edge: softness of the part outlines in the support maps, pixels.
+        motion_sigma: pixels: spread of the constant-velocity prediction of the points.
+        motion_weight: weight of that prediction in the objective (0: none).
+        feedback_weight: weight of the 3D prediction (the snippet prior conditioned on the
+            recent frames) in the objective; only with a prior (0: none).
+        feedback_sigma: pixels added in quadrature to the 3D prediction's own std.
+        feedback_every: frames between 3D predictions.
+        feedback_history: recent frames the 3D prediction is conditioned on.
+        length_slack: a segment may grow to this times its initial length.
+        confidence_residual: mean robust residual (per pixel and channel) at which a part's
+            confidence falls to ``1/e``.
+        shape_weight: weight keeping the shoulder and hip offsets near their initial values,
+            per pixel squared.
+    """
+
+    template_size: tuple[int, int] = (10, 20)
+    levels: int = 3
+    iterations: int = 10
+    template_frames: int = 6
+    anchor_weight: float = 1.0
+    noise: float = 0.08
+    support_maps: bool = True
+    edge: float = 1.5
+    motion_sigma: float = 12.0
+    motion_weight: float = 1.0
+    feedback_weight: float = 1.0
+    feedback_sigma: float = 4.0
+    feedback_every: int = 1
+    feedback_history: int = 10
+    length_slack: float = 1.15
+    confidence_residual: float = 0.35
+    shape_weight: float = 0.02
+
+    def __post_init__(self) -> None:
+        ts = tuple(self.template_size)
+        object.__setattr__(self, "template_size", ts)
+        checks = [
+            (len(ts) == 2 and all(int(v) == v and v >= 2 for v in ts), "template_size must be two integers >= 2"),
+            (self.levels >= 1, "levels must be >= 1"),
+            (self.iterations >= 1, "iterations must be >= 1"),
+            (self.template_frames >= 1, "template_frames must be >= 1"),
+            (self.anchor_weight >= 0, "anchor_weight must be >= 0"),
+            (self.noise > 0, "noise must be > 0"),
+            (self.edge > 0, "edge must be > 0"),
+            (self.motion_sigma > 0 and self.feedback_sigma > 0, "motion_sigma and feedback_sigma must be > 0"),
+            (self.motion_weight >= 0 and self.feedback_weight >= 0, "motion_weight and feedback_weight must be >= 0"),
+            (self.feedback_every >= 1, "feedback_every must be >= 1"),
+            (self.feedback_history >= 2, "feedback_history must be >= 2"),
+            (self.length_slack >= 1, "length_slack must be >= 1"),
+            (self.confidence_residual > 0, "confidence_residual must be > 0"),
+            (self.shape_weight >= 0, "shape_weight must be >= 0"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise MotionPriorError(f"TrackerConfig: {message}; got {self}")
+
+    @classmethod
+    def from_options(cls, config: "TrackerConfig | None" = None, **options) -> "TrackerConfig":
+        """``config`` (or the defaults) with keyword ``options`` overriding its fields."""
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(options) - names)
+        if unknown:
+            raise MotionPriorError(f"unknown tracker options {unknown}; valid: {sorted(names)}")
+        base = config or cls()
+        return cls(**{**{n: getattr(base, n) for n in names}, **options})

@@ -1,0 +1,67 @@
+"""3D feedback: the snippet prior conditioned on the recent frames predicts the next one.
+
+The recent ``n < L`` tracked frames and one empty frame form a snippet whose last frame is
+missing; :func:`~motionprior.reconstruct` finds its MAP under the prior (a Gaussian
+conditional within each component), and the missing frame's joints, rendered with the
+snippet's camera, are the prediction. Their posterior std says how sure it is, and their
+depths give the parts' depth order for the support maps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from ..body_parts import PART_JOINTS, PART_NAMES
+from ..reconstruct import reconstruct
+from ..skeleton import JOINT_INDEX, NUM_JOINTS
+
+_FAST = dict(ground_contact=False, num_yaw_starts=8, keep_hypotheses=2, em_iters=3, exact_iters=0,
+             top_components=4)
+
+
+@dataclass
+class Forecast:
+    """Attributes:
+        points: ``(J, 2)`` predicted pixels of the next frame.
+        sigma: ``(J,)`` their posterior std, pixels.
+        part_depth: ``(Q,)`` predicted camera depth of every part, metres (smaller is nearer).
+    """
+
+    points: torch.Tensor
+    sigma: torch.Tensor
+    part_depth: torch.Tensor
+
+
+_A = [JOINT_INDEX[PART_JOINTS[p][0]] for p in PART_NAMES]
+_B = [JOINT_INDEX[PART_JOINTS[p][1]] for p in PART_NAMES]
+
+
+def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: float = 0.2) -> Forecast | None:
+    """Predict the frame after ``points (n, J, 2)`` pixels with ``confidence (n, J)``.
+
+    Returns ``None`` when too little is known (fewer than 2 frames, or nothing confident).
+
+    Example:
+        >>> import numpy as np                                               # doctest: +SKIP
+        >>> f = forecast(prior, track.points[:10], track.confidence[:10])  # doctest: +SKIP
+        >>> f.points.shape                                                   # doctest: +SKIP
+        torch.Size([20, 2])
+    """
+    L = prior.layout.length
+    n = min(len(points), L - 1)
+    if n < 2:
+        return None
+    pts = np.full((n + 1, NUM_JOINTS, 2), np.nan)
+    pts[:n] = points[-n:]
+    conf = np.zeros((n + 1, NUM_JOINTS))
+    conf[:n] = np.where(confidence[-n:] >= min_confidence, confidence[-n:], 0.0)
+    if (conf[:n] > 0).sum() < 6:
+        return None
+    res = reconstruct(pts, prior, confidence=conf, **_FAST)
+    s = float(res.scale[-1])
+    nxt = res.joints3d[n].double()
+    depth = 0.5 * (nxt[_A, 2] + nxt[_B, 2])
+    return Forecast(s * nxt[:, :2], s * res.joint_std[n].double(), depth)

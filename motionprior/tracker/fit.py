@@ -1,0 +1,167 @@
+"""Fitting the patch model to one frame: robust image term, support maps, predictions.
+
+The objective of parameters ``p`` at one pyramid level is
+
+    E(p) = sum_parts area_q * mean_x [ b_q(x) * vis_q(x; p) * rho((I(A_q(p) x) - T_q(x)) / noise) ]
+           + sum_j c_j |x_j(p) - xhat_j|^2 / (2 s_j^2)          (the predictions)
+           + length and shape terms,
+
+with ``rho`` kornia's Geman-McClure loss, ``T_q`` the part's multi-frame template and
+``b_q`` how well it is known, ``vis_q`` the support map and ``area_q`` the part's image area,
+so every image pixel counts about once. All parts are fitted together by LBFGS, coarse to fine.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from kornia.losses import geman_mcclure_loss
+
+from .appearance import TemplateBank, inside_image, level_affines, sample_parts
+from .body import BodyConstants, body_points, parameter_scale, part_affines
+from .config import TrackerConfig
+from .support import support_maps
+
+
+@dataclass
+class Prediction:
+    """Where the points should be in the next frame, from motion or the 3D estimate.
+
+    Attributes:
+        points: ``(J, 2)`` pixels (NaN: no prediction for that point).
+        sigma: ``(J,)`` pixels, the spread of each.
+        weight: overall weight of the term.
+    """
+
+    points: torch.Tensor
+    sigma: torch.Tensor
+    weight: float
+
+
+@dataclass
+class FrameFit:
+    """The fit of one frame.
+
+    Attributes:
+        params: ``(34,)`` body parameters.
+        points: ``(J, 2)`` pixels.
+        visibility: ``(Q,)`` mean support (and in-image share) of every part.
+        residual: ``(Q,)`` mean robust residual per visible template pixel and channel.
+        appearance, support: per level, ``(Q, C, h, w)`` warped appearance and ``(Q, h, w)``
+            visibility at the fitted parameters (for the template update).
+        energy: final objective.
+    """
+
+    params: torch.Tensor
+    points: torch.Tensor
+    visibility: torch.Tensor
+    residual: torch.Tensor
+    appearance: list[torch.Tensor]
+    support: list[torch.Tensor]
+    energy: float
+
+
+def visibility(params, const: BodyConstants, image_hw, depth, cfg: TrackerConfig, level: int) -> torch.Tensor:
+    """``(Q, h, w)``: support map times the share inside the image, at one level."""
+    A = level_affines(part_affines(params, const, cfg.template_size), level)
+    inside = inside_image(A, cfg.template_size, image_hw)
+    return support_maps(A, cfg.template_size, depth, cfg.edge) * inside if cfg.support_maps else inside
+
+
+def image_energy(params, const: BodyConstants, image, template, known, depth, cfg: TrackerConfig,
+                 level: int, with_details: bool = False, vis: torch.Tensor | None = None):
+    """The image term of one level (see the module docstring) and, optionally, its parts.
+
+    ``vis`` (``(Q, h, w)``, from :func:`visibility`) is computed at ``params`` when not given.
+    """
+    size = cfg.template_size
+    A = level_affines(part_affines(params, const, size), level)
+    app = sample_parts(image, A, size)                                     # (Q, C, h, w)
+    if vis is None:
+        vis = visibility(params, const, image.shape[-2:], depth, cfg, level)
+    w = known * vis
+    rho = geman_mcclure_loss(app / cfg.noise, template / cfg.noise).mean(1)  # (Q, h, w)
+    det = (A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]).abs().detach()  # image px per template px
+    area = det * size[0] * size[1]
+    e = (area * (w * rho).mean((1, 2))).sum()
+    if not with_details:
+        return e
+    seen = (w.sum((1, 2))).clamp_min(1e-6)
+    return e, app, vis, (w * rho).sum((1, 2)) / seen, vis.mean((1, 2))
+
+
+def prior_energy(params, const: BodyConstants, init_params, predictions: list[Prediction], cfg: TrackerConfig):
+    """Prediction, segment-length and shape terms."""
+    pts = body_points(params, const)
+    e = params.new_zeros(())
+    for pred in predictions:
+        ok = torch.isfinite(pred.points).all(-1)
+        if pred.weight <= 0 or not ok.any():
+            continue
+        d = pts[ok] - pred.points[ok]
+        e = e + pred.weight * ((d * d).sum(-1) / (2 * pred.sigma[ok] ** 2)).sum()
+    L = const.lengths
+    is_len = L > 0
+    ln = params[is_len]
+    hi = torch.relu(ln - cfg.length_slack * L[is_len])
+    lo = torch.relu(0.1 * L[is_len] - ln)
+    e = e + (hi * hi + lo * lo).sum()
+    if cfg.shape_weight > 0:
+        d = params[6:10] - init_params[6:10]
+        e = e + cfg.shape_weight * (d * d).sum()
+    return e
+
+
+def fit_frame(pyramid: list[torch.Tensor], bank: TemplateBank, const: BodyConstants, start: torch.Tensor,
+              init_params: torch.Tensor, depth: torch.Tensor, predictions: list[Prediction],
+              cfg: TrackerConfig) -> FrameFit:
+    """Fit the body parameters to one frame, coarse to fine.
+
+    Args:
+        pyramid: per level, ``(C, H_l, W_l)`` float image (level 0 full resolution).
+        bank: the parts' templates.
+        const: body constants; start: ``(34,)`` starting parameters; init_params: the first
+            frame's parameters (for the shape term).
+        depth: ``(Q,)`` the parts' depth order (smaller is nearer).
+        predictions: point predictions (motion, 3D feedback).
+    """
+    scale = parameter_scale(const).to(start)
+    z = torch.zeros_like(start, requires_grad=True)
+    levels = min(cfg.levels, len(pyramid))
+    for level in reversed(range(levels)):
+        tmpl, known = bank.template(level), bank.weight(level)
+        image = pyramid[level]
+        with torch.no_grad():  # the support maps change little within a frame
+            vis = visibility(start + z * scale, const, image.shape[-2:], depth, cfg, level)
+        opt = torch.optim.LBFGS([z], lr=1.0, max_iter=cfg.iterations, line_search_fn="strong_wolfe",
+                                tolerance_grad=1e-5, tolerance_change=1e-7)
+
+        def closure():
+            opt.zero_grad()
+            p = start + z * scale
+            e = image_energy(p, const, image, tmpl, known, depth, cfg, level, vis=vis) + prior_energy(
+                p, const, init_params, predictions, cfg)
+            e.backward()
+            return e
+
+        opt.step(closure)
+    return evaluate_frame(pyramid, bank, const, start + z.detach() * scale, init_params, depth, predictions, cfg)
+
+
+def evaluate_frame(pyramid, bank, const: BodyConstants, params: torch.Tensor, init_params: torch.Tensor,
+                   depth: torch.Tensor, predictions: list[Prediction], cfg: TrackerConfig) -> FrameFit:
+    """The :class:`FrameFit` of fixed parameters: appearance and support at every level."""
+    with torch.no_grad():
+        apps, sups = [], []
+        res = vis = None
+        energy = 0.0
+        for level in range(len(pyramid)):
+            e, app, sup, r, v = image_energy(params, const, pyramid[level], bank.template(level), bank.weight(level),
+                                             depth, cfg, level, with_details=True)
+            apps.append(app)
+            sups.append(sup)
+            if level == 0:
+                res, vis = r, v
+                energy = float(e + prior_energy(params, const, init_params, predictions, cfg))
+    return FrameFit(params, body_points(params, const), vis, res, apps, sups, energy)

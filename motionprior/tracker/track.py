@@ -1,0 +1,181 @@
+"""``track()``: follow the patch model through a video from a frame-1 initialisation."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import torch
+from kornia.geometry.transform import build_pyramid
+
+from ..body_parts import PART_JOINTS, PART_NAMES
+from ..errors import MotionPriorError
+from ..io.video import as_frames
+from ..skeleton import JOINT_INDEX, NUM_JOINTS
+from .appearance import TemplateBank
+from .body import NUM_PARTS, constants_from_points, fit_parameters
+from .config import TrackerConfig
+from .feedback import forecast
+from .fit import FrameFit, Prediction, evaluate_frame, fit_frame, image_energy
+from .init import InitPose, complete_pose, init_from_array, read_init
+from .result import Track
+
+#: Parts that touch every body point (for its confidence).
+_JOINT_PARTS = [[q for q, p in enumerate(PART_NAMES) if JOINT_INDEX[PART_JOINTS[p][0]] == j
+                 or JOINT_INDEX[PART_JOINTS[p][1]] == j] or [PART_NAMES.index("torso")] for j in range(NUM_JOINTS)]
+
+
+def depth_orders(dtype=torch.float64) -> torch.Tensor:
+    """``(4, Q)`` candidate depth orders without 3D: one side nearer (left, right), or both arms
+    in front of the torso (legs led by either side). Within a limb the far end is nearer."""
+    out = []
+    for arms, legs in (((-1, 1), (-1, 1)), ((1, -1), (1, -1)), ((-1.1, -1), (-0.5, 0.5)), ((-1, -1.1), (0.5, -0.5))):
+        d = []
+        for p in PART_NAMES:
+            if p == "torso":
+                d.append(0.0)
+            elif p == "head":
+                d.append(-0.2)
+            else:
+                side, kind = p.split("_", 1)
+                base = (arms if kind in ("upper_arm", "forearm", "hand") else legs)[0 if side == "l" else 1]
+                d.append(base - 0.01 * ("forearm shin".split().count(kind) + 2 * (kind in ("hand", "foot"))))
+        out.append(d)
+    return torch.tensor(out, dtype=dtype)
+
+
+def _pyramid(frame: np.ndarray, levels: int) -> list[torch.Tensor]:
+    img = torch.from_numpy(frame).permute(2, 0, 1)[None].to(torch.float32) / 255.0
+    return [p[0] for p in build_pyramid(img, levels - 1)] if levels > 1 else [img[0]]
+
+
+def _resolve_init(init, image_size) -> InitPose:
+    if isinstance(init, InitPose):
+        pose = init
+    elif isinstance(init, (np.ndarray, torch.Tensor)) or (isinstance(init, (list, tuple)) and len(init) == NUM_JOINTS):
+        pose = init_from_array(np.asarray(init, dtype=np.float64), 0, image_size)
+    else:
+        pose = read_init(init, image_size)
+    return pose
+
+
+def _confidence(fit: FrameFit, cfg: TrackerConfig) -> tuple[torch.Tensor, torch.Tensor]:
+    part = fit.visibility * torch.exp(-fit.residual / cfg.confidence_residual)
+    joint = torch.stack([part[q].mean() for q in _JOINT_PARTS])
+    return part.clamp(0, 1), joint.clamp(0, 1)
+
+
+def track(video, init, prior=None, config: TrackerConfig | None = None, progress: bool = False,
+          **options) -> Track:
+    """Track the 20 body points through a video with the cardboard-people patch model.
+
+    Args:
+        video: a video file path (or a folder of frames), or a ``(T, H, W, 3)`` uint8 RGB array.
+        init: the frame-1 initialisation: the path of an init JSON file
+            (``{"frame": 0, "points": {"pelvis": [u, v], ...}}``, a subset of the points is
+            allowed), or a ``(J, 2)`` array of pixels with NaN for unknown points (frame 0).
+        prior: a :class:`~motionprior.SnippetPrior`; when given, its 3D prediction of each next
+            frame (conditioned on the recent track) is favoured, and sets the depth order.
+        config: a :class:`TrackerConfig`; keyword ``options`` override its fields.
+        progress: print one line per 25 frames.
+
+    Returns:
+        :class:`Track` from the init frame to the last frame.
+
+    Example:
+        >>> import motionprior as mp                                               # doctest: +SKIP
+        >>> tr = mp.track("clip.mp4", "init.json", prior=mp.SnippetPrior.load("prior.pt"))  # doctest: +SKIP
+        >>> res = mp.reconstruct(tr.points, prior, confidence=tr.confidence)       # doctest: +SKIP
+    """
+    cfg = TrackerConfig.from_options(config, **options)
+    frames, fps = as_frames(video)
+    T, H, W = frames.shape[:3]
+    pose = _resolve_init(init, (H, W))
+    if pose.frame >= T:
+        raise MotionPriorError(f"the init is for frame {pose.frame}, but the video has {T} frames")
+    if min(H, W) < 2 ** (cfg.levels - 1) * 8:
+        raise MotionPriorError(f"frames of {W}x{H} px are too small for {cfg.levels} pyramid levels")
+    t0 = time.perf_counter()
+    full = torch.as_tensor(complete_pose(pose.points), dtype=torch.float32)
+    const = constants_from_points(full)
+    p0 = fit_parameters(full, const)
+    orders = depth_orders(torch.float32)
+    order = 0
+    bank = TemplateBank(cfg.template_frames, cfg.anchor_weight)
+    pyr = _pyramid(frames[pose.frame], cfg.levels)
+    first = fit_frame_at(pyr, bank, const, p0, orders[order], cfg)
+    bank.add(first.appearance, first.support)
+    fits = [first]
+    depths = [orders[order]]
+    confs = [torch.where(torch.as_tensor(np.array(pose.given)), 1.0, 0.5).to(torch.float32)]
+    part_conf = torch.ones(NUM_PARTS)
+    for t in range(pose.frame + 1, T):
+        pyr = _pyramid(frames[t], cfg.levels)
+        prev = fits[-1]
+        before = fits[-2] if len(fits) > 1 else prev
+        start = prev.params + 0.5 * (prev.params - before.params)
+        preds = []
+        if cfg.motion_weight > 0:
+            q = prev.points + 0.5 * (prev.points - before.points)
+            preds.append(Prediction(q, torch.full((NUM_JOINTS,), cfg.motion_sigma, dtype=torch.float32), cfg.motion_weight))
+        depth = None
+        if prior is not None and cfg.feedback_weight > 0 and (t - pose.frame) % cfg.feedback_every == 0:
+            hist = np.stack([f.points.numpy() for f in fits[-cfg.feedback_history:]])
+            hc = np.stack([c.numpy() for c in confs[-cfg.feedback_history:]])
+            fc = forecast(prior, hist, hc)
+            if fc is not None:
+                preds.append(Prediction(fc.points.float(), torch.sqrt(fc.sigma.float() ** 2 + cfg.feedback_sigma ** 2),
+                                        cfg.feedback_weight))
+                depth = fc.part_depth.float()
+        if depth is None:
+            depth = _best_order(pyr, bank, const, start, orders, order, cfg)
+            order = int((orders == depth).all(1).nonzero()[0])
+        fit = fit_frame(pyr, bank, const, start, p0, depth, preds, cfg)
+        part_conf, conf = _confidence(fit, cfg)
+        bank.add(fit.appearance, fit.support, quality=part_conf)
+        fits.append(fit)
+        depths.append(depth)
+        confs.append(conf)
+        if progress and (t - pose.frame) % 25 == 0:
+            print(f"track: frame {t}/{T - 1}, {(t - pose.frame) / (time.perf_counter() - t0):.1f} frames/s", flush=True)
+    stack = lambda xs: torch.stack(xs).numpy()
+    return Track(
+        points=stack([f.points for f in fits]).astype(np.float32), confidence=stack(confs).astype(np.float32),
+        params=stack([f.params for f in fits]), part_visibility=stack([f.visibility for f in fits]),
+        part_residual=stack([f.residual for f in fits]), part_depth=stack(depths),
+        frames=np.arange(pose.frame, T), image_size=(H, W), fps=float(fps or 30.0), constants=const,
+        config=cfg, seconds=time.perf_counter() - t0)
+
+
+def fit_frame_at(pyr, bank, const, params, depth, cfg) -> FrameFit:
+    """The first frame: its own appearance at the initial parameters."""
+    return evaluate_frame(pyr, _Blank(pyr, const, params, cfg), const, params, params, depth, [], cfg)
+
+
+class _Blank:
+    """A template bank before any frame: the frame's own appearance, fully known."""
+
+    def __init__(self, pyr, const, params, cfg):
+        from .appearance import level_affines, sample_parts
+        from .body import part_affines
+        A = part_affines(params, const, cfg.template_size)
+        self._app = [sample_parts(img, level_affines(A, lv), cfg.template_size) for lv, img in enumerate(pyr)]
+
+    def template(self, level):
+        return self._app[level]
+
+    def weight(self, level):
+        return torch.ones_like(self._app[level][:, 0])
+
+
+def _best_order(pyr, bank, const, params, orders, current, cfg, margin: float = 0.02):
+    """The candidate depth order with the lowest image energy at ``params`` (the current one
+    unless another is better by ``margin``)."""
+    if not cfg.support_maps:
+        return orders[current]
+    lv = min(1, len(pyr) - 1)
+    with torch.no_grad():
+        e = torch.stack([image_energy(params, const, pyr[lv], bank.template(lv), bank.weight(lv), d, cfg, lv)
+                         for d in orders])
+    best = int(e.argmin())
+    return orders[best] if e[best] < (1 - margin) * e[current] else orders[current]
