@@ -1,0 +1,158 @@
+"""The 2D tracker against Lucas-Kanade and its ablations; one table.
+
+    python benchmarks/tracker.py [--prior PRIOR.pt] [--frames 100]
+
+Cases:
+1. synthetic renders (held-out motions, ~300 px body height) of the paper's three kinds:
+   waving one arm, both arms toward the camera (foreshortening), walking sideways;
+   per case the mean 2D error (px), the share of points within 10 px, the drift (error over the
+   last 10 frames minus the first 10) and the first frame where a point is lost (> 30 px);
+2. JHMDB ``goalkeeping`` ($MOTIONPRIOR_DATA) against its human-made joints: the median error
+   as a share of body height and PCK@0.2 of the torso diameter, the init from the annotation of
+   frame 0 (the points JHMDB lacks are filled from body proportions);
+3. frames per second at 320x240 and 640x480.
+
+Methods: the full tracker (multi-frame templates, support maps, 3D feedback from the prior),
+the tracker with a single-frame template (Ju et al.), without support maps, without 3D
+feedback, and OpenCV's pyramidal Lucas-Kanade tracking of the initial points.
+Without ``--prior`` a prior is fitted on built-in synthetic motions (the cases are held out).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from motionprior import PriorConfig, SnippetLayout, SnippetPrior, snippets_from_motions
+from motionprior.io.keypoints2d import JHMDB_BODY_INDEX, jhmdb_to_body, load_jhmdb_joints
+from motionprior.io.video import read_video
+from motionprior.synth import generate_dataset, generate_motion
+from motionprior.synth.video import render_video
+from motionprior.tracker import track
+from motionprior.tracker.init import complete_pose
+
+METHODS = {
+    "full": dict(),
+    "single_frame_template": dict(template_frames=1, anchor_weight=0.0),
+    "no_support_maps": dict(support_maps=False),
+    "no_3d_feedback": dict(feedback_weight=0.0),
+}
+
+
+def lucas_kanade(frames: np.ndarray, init: np.ndarray) -> np.ndarray:
+    """OpenCV pyramidal LK of the initial points, frame to frame: ``(T, J, 2)`` pixels."""
+    grey = [cv2.cvtColor(f, cv2.COLOR_RGB2GRAY) for f in frames]
+    pts = [init.astype(np.float32)]
+    for a, b in zip(grey[:-1], grey[1:]):
+        nxt, ok, _ = cv2.calcOpticalFlowPyrLK(a, b, pts[-1].reshape(-1, 1, 2), None, winSize=(21, 21), maxLevel=3)
+        nxt = nxt.reshape(-1, 2)
+        nxt[ok[:, 0] == 0] = pts[-1][ok[:, 0] == 0]  # a lost point stays where it was
+        pts.append(nxt)
+    return np.stack(pts)
+
+
+def synthetic_cases(frames: int, seed: int = 101):
+    """The three held-out synthetic cases: (name, video)."""
+    out = []
+    wave = generate_motion("wave_one_arm", num_frames=frames, rng=np.random.default_rng(seed))
+    out.append(("wave one arm", render_video(wave, theta=0.3, image_size=(400, 400), body_height_px=300, seed=1)))
+    reach = generate_motion("reach_toward_camera", num_frames=frames, rng=np.random.default_rng(seed + 1))
+    out.append(("arms toward camera", render_video(reach, theta=0.0, image_size=(400, 400), body_height_px=300, seed=2)))
+    walk = generate_motion("walk", num_frames=frames, rng=np.random.default_rng(seed + 2))
+    d = walk.joints[-1, 0] - walk.joints[0, 0]
+    theta = float(np.arctan2(-d[2], d[0]))  # turn the walking direction across the image
+    out.append(("walk sideways", render_video(walk, theta=theta, image_size=(420, 1100), body_height_px=300, seed=3)))
+    return out
+
+
+def _scores(pred: np.ndarray, truth: np.ndarray) -> dict:
+    err = np.linalg.norm(pred - truth, axis=-1)
+    lost = np.nonzero((err > 30).any(1))[0]
+    return dict(mean=err.mean(), within10=100 * (err < 10).mean(), drift=err[-10:].mean() - err[:10].mean(),
+                lost=int(lost[0]) if len(lost) else None, frames=len(err))
+
+
+def _row(case, method, s, fps):
+    lost = "never" if s["lost"] is None else str(s["lost"])
+    return (f"| {case} | {method} | {s['mean']:.2f} | {s['within10']:.1f} | {s['drift']:+.2f} | {lost} "
+            f"| {fps:.1f} |")
+
+
+def run_synthetic(prior, frames: int) -> None:
+    print("| case | method | mean error px | within 10 px % | drift px | first lost frame | frames/s |")
+    print("|---|---|---|---|---|---|---|")
+    for name, vid in synthetic_cases(frames):
+        init = vid.points2d[0]
+        for method, opts in METHODS.items():
+            tr = track(vid.frames, init, prior=prior, **opts)
+            print(_row(name, method, _scores(tr.points, vid.points2d), tr.num_frames / tr.seconds), flush=True)
+        t0 = time.perf_counter()
+        lk = lucas_kanade(vid.frames, init)
+        print(_row(name, "lucas_kanade", _scores(lk, vid.points2d), len(lk) / (time.perf_counter() - t0)), flush=True)
+
+
+def run_jhmdb(prior, root: Path) -> None:
+    clip = root / "video" / "jhmdb_goalkeeping"
+    if not clip.exists():
+        print(f"\nJHMDB: skipped ({clip} not found; set MOTIONPRIOR_DATA)")
+        return
+    frames, _ = read_video(clip / "frames")
+    gt = load_jhmdb_joints(clip / "joint_positions.yaml")                # (T, 15, 2)
+    init = jhmdb_to_body(gt[:1])[0]
+    init[0] = 0.5 * (gt[0, 5] + gt[0, 6])                                # pelvis between the hips
+    init = complete_pose(init)
+    idx = list(JHMDB_BODY_INDEX)
+    height = gt[:, :, 1].max(1) - gt[:, :, 1].min(1)
+    torso = np.linalg.norm(gt[:, 0] - 0.5 * (gt[:, 5] + gt[:, 6]), axis=-1)
+    print("\n| JHMDB goalkeeping (40 frames) | median error / body height % | PCK@0.2 torso % | frames/s |")
+    print("|---|---|---|---|")
+    results = {m: track(frames, init, prior=prior, **o) for m, o in METHODS.items()}
+    t0 = time.perf_counter()
+    lk = lucas_kanade(frames, init)
+    lk_fps = len(lk) / (time.perf_counter() - t0)
+    for method, pts, fps in [(m, r.points, r.num_frames / r.seconds) for m, r in results.items()] + [("lucas_kanade", lk, lk_fps)]:
+        err = np.linalg.norm(pts[:, idx] - gt, axis=-1)                  # (T, 15)
+        med = 100 * np.median(err / height[:, None])
+        pck = 100 * (err <= 0.2 * torso[:, None]).mean()
+        print(f"| {method} | {med:.1f} | {pck:.1f} | {fps:.1f} |", flush=True)
+
+
+def run_speed(prior) -> None:
+    print("\n| image | body height px | frames/s (full) | frames/s (no 3D feedback) |")
+    print("|---|---|---|---|")
+    m = generate_motion("walk", num_frames=30, rng=np.random.default_rng(5))
+    for size, h in (((240, 320), 180), ((480, 640), 360)):
+        vid = render_video(m, theta=1.2, image_size=size, body_height_px=h)
+        full = track(vid.frames, vid.points2d[0], prior=prior)
+        bare = track(vid.frames, vid.points2d[0])
+        print(f"| {size[1]}x{size[0]} | {h} | {full.num_frames / full.seconds:.1f} | {bare.num_frames / bare.seconds:.1f} |", flush=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--prior", default=None, help="SnippetPrior checkpoint for the 3D feedback")
+    ap.add_argument("--frames", type=int, default=100)
+    ap.add_argument("--skip", nargs="*", default=[], choices=["synthetic", "jhmdb", "speed"])
+    args = ap.parse_args()
+    if args.prior:
+        prior = SnippetPrior.load(args.prior)
+    else:
+        motions = generate_dataset(num_subjects=10, motions_per_subject=6, num_frames=150, seed=0)
+        x = snippets_from_motions(motions, 11, 1, mirror=True)
+        prior = SnippetPrior(PriorConfig(num_components=16, rank=30), SnippetLayout()).fit(x)
+    print(f"prior: {prior}")
+    if "synthetic" not in args.skip:
+        run_synthetic(prior, args.frames)
+    if "jhmdb" not in args.skip:
+        run_jhmdb(prior, Path(os.environ.get("MOTIONPRIOR_DATA", "../shared")))
+    if "speed" not in args.skip:
+        run_speed(prior)
+
+
+if __name__ == "__main__":
+    main()
