@@ -56,16 +56,32 @@ def lucas_kanade(frames: np.ndarray, init: np.ndarray) -> np.ndarray:
     return np.stack(pts)
 
 
+def facing_yaw(motion, turn: float = 0.0) -> float:
+    """The yaw (radians) at which the person faces the camera in the first frame, plus ``turn``."""
+    import torch
+
+    from motionprior.camera import to_camera
+    from motionprior.skeleton import JOINT_INDEX
+
+    grid = torch.linspace(-np.pi, np.pi, 361)[:-1]
+    hips = torch.as_tensor(motion.joints[0, [JOINT_INDEX["l_hip"], JOINT_INDEX["r_hip"]]]).double()
+    cam = to_camera(hips.expand(len(grid), 2, 3), grid.double())
+    across = cam[:, 0, 0] - cam[:, 1, 0]       # the person's left on the image right
+    return float(grid[int(across.argmax())]) + turn
+
+
 def synthetic_cases(frames: int, seed: int = 101):
     """The three held-out synthetic cases: (name, video)."""
     out = []
     wave = generate_motion("wave_one_arm", num_frames=frames, rng=np.random.default_rng(seed))
-    out.append(("wave one arm", render_video(wave, theta=0.3, image_size=(400, 400), body_height_px=300, seed=1)))
+    out.append(("wave one arm", render_video(wave, theta=facing_yaw(wave, 0.3), image_size=(400, 400),
+                                             body_height_px=300, seed=1)))
     reach = generate_motion("reach_toward_camera", num_frames=frames, rng=np.random.default_rng(seed + 1))
-    out.append(("arms toward camera", render_video(reach, theta=0.0, image_size=(400, 400), body_height_px=300, seed=2)))
+    out.append(("arms toward camera", render_video(reach, theta=facing_yaw(reach, 0.15), image_size=(400, 400),
+                                                   body_height_px=300, seed=2)))
     walk = generate_motion("walk", num_frames=frames, rng=np.random.default_rng(seed + 2))
     d = walk.joints[-1, 0] - walk.joints[0, 0]
-    theta = float(np.arctan2(-d[2], d[0]))  # turn the walking direction across the image
+    theta = float(np.arctan2(d[2], d[0]))  # the walking direction along the image rows
     out.append(("walk sideways", render_video(walk, theta=theta, image_size=(420, 1100), body_height_px=300, seed=3)))
     return out
 

@@ -12,6 +12,7 @@ from .reconstruct import Reconstruction, ReconstructConfig, reconstruct
 from .skeleton import BONES, JOINT_NAMES, LR_SWAP, PARENTS, RIGID_BONES
 from .snippets import SnippetLayout, make_snippets, mirror_snippets, snippets_from_motions
 from .tracker import Track, TrackerConfig, track
+from .pipeline import VideoReconstruction, reconstruct_video
 
 __version__ = "0.1.0"
 
@@ -19,6 +20,6 @@ __all__ = [
     "BONES", "CheckpointError", "DEFAULT_FPS", "JOINT_NAMES", "LR_SWAP", "Motion",
     "MotionFormatError", "MotionPriorError", "PARENTS", "PriorConfig", "RIGID_BONES",
     "Reconstruction", "ReconstructConfig", "RigError", "SnippetLayout", "SnippetPrior",
-    "Track", "TrackerConfig", "load_motion", "make_snippets", "mirror_snippets", "reconstruct",
-    "snippets_from_motions", "track",
+    "Track", "TrackerConfig", "VideoReconstruction", "load_motion", "make_snippets", "mirror_snippets", "reconstruct",
+    "reconstruct_video", "snippets_from_motions", "track",
 ]

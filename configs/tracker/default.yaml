@@ -1,10 +1,10 @@
 # Options of motionprior.track (fields of motionprior.tracker.TrackerConfig).
 template_size: [10, 20]     # template pixels (across, along) of every part
 levels: 3                   # image pyramid levels, coarse to fine
-iterations: 10              # LBFGS iterations per level
+iterations: 12              # LBFGS iterations per level
 template_frames: 6          # frames averaged into each part's template (1 = Ju et al.)
 anchor_weight: 1.0          # weight of the first frame's appearance in every template
-noise: 0.08                 # robust residual scale, grey levels in [0, 1]
+noise: 0.3                  # robust residual scale, grey levels in [0, 1]
 support_maps: true          # weight pixels by their visibility under the depth order
 edge: 1.5                   # px: softness of the part outlines in the support maps
 motion_sigma: 12.0          # px: spread of the constant-velocity prediction
@@ -14,5 +14,5 @@ feedback_sigma: 4.0         # px added to the 3D prediction's own std
 feedback_every: 1           # frames between 3D predictions
 feedback_history: 10        # recent frames the 3D prediction is conditioned on
 length_slack: 1.15          # a segment may grow to this times its first-frame length
-confidence_residual: 0.35   # residual at which a part's confidence falls to 1/e
+confidence_residual: 0.1    # residual at which a part's confidence falls to 1/e
 shape_weight: 0.02          # keeps the shoulder and hip offsets near their first-frame values

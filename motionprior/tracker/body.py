@@ -77,6 +77,7 @@ class BodyConstants:
         chest_fraction: where the chest sits from the pelvis (0) to the neck (1).
         lengths: ``(34,)`` initial parameters' lengths (0 where a parameter is not a length),
             pixels: the upper bound of foreshortened lengths.
+        chain: ``(J, 18)`` :func:`chain_matrix`.
     """
 
     widths: torch.Tensor
@@ -84,14 +85,35 @@ class BodyConstants:
     hip_rise: torch.Tensor
     chest_fraction: float
     lengths: torch.Tensor
+    chain: torch.Tensor
 
 
-def _frame(params: torch.Tensor):
-    """Torso origin, up and right unit vectors ``(..., 2)``."""
-    pelvis = params[..., 0:2]
-    up = _direction(params[..., 2])
-    right = torch.stack([-up[..., 1], up[..., 0]], -1)
-    return pelvis, up, right
+#: Parameters holding the angle, and the length, of the 14 segments the chain is built from:
+#: torso, head, then the limbs in :data:`LIMB_SEGMENTS` order.
+ANGLES = [2, 4] + [10 + 2 * k for k in range(len(LIMB_SEGMENTS))]
+LENGTHS = [a + 1 for a in ANGLES]
+_PART_A = [JOINT_INDEX[PART_JOINTS[p][0]] for p in PART_NAMES]
+_PART_B = [JOINT_INDEX[PART_JOINTS[p][1]] for p in PART_NAMES]
+_EXTENSION = [END_EXTENSION.get(p.split("_", 1)[-1], 0.0) for p in PART_NAMES]
+
+
+def chain_matrix(shoulder_drop, hip_rise, chest_fraction: float, dtype=torch.float32) -> torch.Tensor:
+    """``(J, 18)``: every body point minus the pelvis as a sum of the 18 chain vectors (the 14
+    segments of :data:`ANGLES`, then the lateral offsets of the shoulders and hips)."""
+    C = torch.zeros(NUM_JOINTS, 18, dtype=dtype)
+    J = JOINT_INDEX
+    C[J["chest"], 0] = chest_fraction
+    C[J["neck"], 0] = 1.0
+    C[J["head"], [0, 1]] = 1.0
+    for i, side in enumerate("lr"):
+        C[J[f"{side}_shoulder"], 0] = 1.0 - float(shoulder_drop[i])
+        C[J[f"{side}_shoulder"], 14 + i] = 1.0
+        C[J[f"{side}_hip"], 0] = float(hip_rise[i])
+        C[J[f"{side}_hip"], 16 + i] = 1.0
+    for k, (_, a, b) in enumerate(LIMB_SEGMENTS):
+        C[J[b]] = C[J[a]]
+        C[J[b], 2 + k] = 1.0
+    return C
 
 
 def body_points(params: torch.Tensor, const: BodyConstants) -> torch.Tensor:
@@ -100,30 +122,20 @@ def body_points(params: torch.Tensor, const: BodyConstants) -> torch.Tensor:
     Example:
         >>> import torch
         >>> from motionprior.tracker.body import body_points, constants_from_points, fit_parameters
-        >>> from motionprior.tracker.init import complete_pose
-        >>> pose = torch.as_tensor(complete_pose(torch.tensor([[160.0, 130.0], [160.0, 60.0]]
-        ...     + [[float("nan")] * 2] * 18).numpy()))              # pelvis and chest given
+        >>> from motionprior.tracker.init import TEMPLATE_POSE
+        >>> pose = torch.as_tensor(TEMPLATE_POSE * 200 + 100)     # a standing person, 200 px tall
         >>> const = constants_from_points(pose)
         >>> params = fit_parameters(pose, const)
         >>> body_points(params, const).shape
         torch.Size([20, 2])
     """
-    pelvis, up, right = _frame(params)
-    tl = params[..., 3:4]
-    neck = pelvis + tl * up
-    out: dict[str, torch.Tensor] = {"pelvis": pelvis, "neck": neck}
-    out["chest"] = pelvis + const.chest_fraction * tl * up
-    out["head"] = neck + params[..., 5:6] * _direction(params[..., 4])
-    for i, side in enumerate("lr"):
-        out[f"{side}_shoulder"] = neck + params[..., 6 + i: 7 + i] * right - const.shoulder_drop[i] * tl * up
-        out[f"{side}_hip"] = pelvis + params[..., 8 + i: 9 + i] * right + const.hip_rise[i] * tl * up
-    for k, (_, a, b) in enumerate(LIMB_SEGMENTS):
-        ang, ln = params[..., 10 + 2 * k], params[..., 11 + 2 * k: 12 + 2 * k]
-        out[b] = out[a] + ln * _direction(ang)
-    return torch.stack([out[n] for n in JOINT_NAMES_ORDER], -2)
-
-
-JOINT_NAMES_ORDER = tuple(sorted(JOINT_INDEX, key=JOINT_INDEX.get))
+    ang = params[..., ANGLES]
+    seg = params[..., LENGTHS, None] * torch.stack([torch.sin(ang), -torch.cos(ang)], -1)      # (..., 14, 2)
+    up = seg[..., 0, :] / params[..., 3:4]
+    right = torch.stack([-up[..., 1], up[..., 0]], -1)
+    lateral = params[..., 6:10, None] * right[..., None, :]                                    # (..., 4, 2)
+    V = torch.cat([seg, lateral], -2)
+    return params[..., None, 0:2] + const.chain.to(params) @ V
 
 
 def part_segments(params: torch.Tensor, const: BodyConstants):
@@ -134,10 +146,8 @@ def part_segments(params: torch.Tensor, const: BodyConstants):
         rectangle of that width centred on the segment from ``start`` to ``end``.
     """
     pts = body_points(params, const)
-    a = torch.stack([pts[..., JOINT_INDEX[PART_JOINTS[p][0]], :] for p in PART_NAMES], -2)
-    b = torch.stack([pts[..., JOINT_INDEX[PART_JOINTS[p][1]], :] for p in PART_NAMES], -2)
-    ext = torch.tensor([END_EXTENSION.get(p.split("_", 1)[-1], 0.0) for p in PART_NAMES],
-                       dtype=params.dtype, device=params.device)
+    a, b = pts[..., _PART_A, :], pts[..., _PART_B, :]
+    ext = params.new_tensor(_EXTENSION)
     b = b + ext[:, None] * (b - a)
     w = const.widths.to(params).expand(*params.shape[:-1], NUM_PARTS)
     return a, b, w
@@ -184,12 +194,14 @@ def constants_from_points(points: torch.Tensor) -> BodyConstants:
     drop = torch.stack([-((p[f"{s}_shoulder"] - p["neck"]) @ up) / tl for s in "lr"])
     rise = torch.stack([((p[f"{s}_hip"] - p["pelvis"]) @ up) / tl for s in "lr"])
     chest = float(((p["chest"] - p["pelvis"]) @ up) / tl)
-    const = BodyConstants(torch.stack(widths).to(points.dtype), drop.to(points.dtype), rise.to(points.dtype),
-                          chest, torch.zeros(NUM_PARAMS, dtype=points.dtype))
+    dt = points.dtype
+    chain = chain_matrix(drop, rise, chest, dt)
+    const = BodyConstants(torch.stack(widths).to(dt), drop.to(dt), rise.to(dt), chest,
+                          torch.zeros(NUM_PARAMS, dtype=dt), chain)
     params = fit_parameters(points, const)
-    lengths = torch.zeros(NUM_PARAMS, dtype=points.dtype)
-    lengths[[3, 5] + [11 + 2 * k for k in range(len(LIMB_SEGMENTS))]] = params[[3, 5] + [11 + 2 * k for k in range(len(LIMB_SEGMENTS))]]
-    return BodyConstants(const.widths, drop.to(points.dtype), rise.to(points.dtype), chest, lengths)
+    lengths = torch.zeros(NUM_PARAMS, dtype=dt)
+    lengths[LENGTHS] = params[LENGTHS]
+    return BodyConstants(const.widths, const.shoulder_drop, const.hip_rise, chest, lengths, chain)
 
 
 def fit_parameters(points: torch.Tensor, const: BodyConstants) -> torch.Tensor:
@@ -222,6 +234,5 @@ def parameter_scale(const: BodyConstants) -> torch.Tensor:
     """``(34,)`` pixels moved per unit of each parameter (an angle moves its segment's end by
     its length): the optimiser works in these pixel units."""
     s = torch.ones(NUM_PARAMS, dtype=const.lengths.dtype)
-    for i in [2, 4] + [10 + 2 * k for k in range(len(LIMB_SEGMENTS))]:
-        s[i] = 1.0 / const.lengths[i + 1].clamp_min(4.0)
+    s[ANGLES] = 1.0 / const.lengths[LENGTHS].clamp_min(4.0)
     return s

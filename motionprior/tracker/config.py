@@ -36,10 +36,10 @@ class TrackerConfig:
 
     template_size: tuple[int, int] = (10, 20)
     levels: int = 3
-    iterations: int = 10
+    iterations: int = 12
     template_frames: int = 6
     anchor_weight: float = 1.0
-    noise: float = 0.08
+    noise: float = 0.3
     support_maps: bool = True
     edge: float = 1.5
     motion_sigma: float = 12.0
@@ -49,7 +49,7 @@ class TrackerConfig:
     feedback_every: int = 1
     feedback_history: int = 10
     length_slack: float = 1.15
-    confidence_residual: float = 0.35
+    confidence_residual: float = 0.1
     shape_weight: float = 0.02
 
     def __post_init__(self) -> None:

@@ -169,13 +169,19 @@ class _Blank:
 
 
 def _best_order(pyr, bank, const, params, orders, current, cfg, margin: float = 0.02):
-    """The candidate depth order with the lowest image energy at ``params`` (the current one
-    unless another is better by ``margin``)."""
+    """The candidate depth order whose visible pixels match their templates best at ``params``
+    (the current one unless another is better by ``margin``). The mean per visible pixel, not
+    the sum, so that hiding a part is not a way to a lower score."""
     if not cfg.support_maps:
         return orders[current]
     lv = min(1, len(pyr) - 1)
+    scores = []
     with torch.no_grad():
-        e = torch.stack([image_energy(params, const, pyr[lv], bank.template(lv), bank.weight(lv), d, cfg, lv)
-                         for d in orders])
+        for d in orders:
+            _, _, vis, res, _ = image_energy(params, const, pyr[lv], bank.template(lv), bank.weight(lv), d, cfg, lv,
+                                             with_details=True)
+            seen = vis.sum((1, 2))
+            scores.append((res * seen).sum() / seen.sum().clamp_min(1e-6))
+    e = torch.stack(scores)
     best = int(e.argmin())
     return orders[best] if e[best] < (1 - margin) * e[current] else orders[current]

@@ -1,0 +1,175 @@
+"""The ``motionprior`` command: ``reconstruct``, ``demo``, ``fit-prior``, ``make-init``, ``track``.
+
+Every command has ``--help``. Bad input prints ``error: ...`` naming the file and the problem
+and exits with status 2; nothing is left half-written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import MotionPriorError
+
+
+def _options(pairs: list[str], what: str) -> dict:
+    """``["key=value", ...]`` -> dict, values parsed as YAML scalars (numbers, booleans, lists)."""
+    import yaml
+
+    out = {}
+    for p in pairs:
+        if "=" not in p:
+            raise MotionPriorError(f"{what} options are key=value; got {p!r}")
+        k, v = p.split("=", 1)
+        out[k.strip()] = yaml.safe_load(v)
+    return out
+
+
+def _exists(path: str, what: str) -> Path:
+    p = Path(path)
+    if not p.exists():
+        raise MotionPriorError(f"{what} {p}: no such file")
+    return p
+
+
+def cmd_reconstruct(args) -> None:
+    from .io.video import read_video
+    from .outputs import check_writable, write_outputs
+    from .pipeline import reconstruct_video
+    from .prior import SnippetPrior
+    from .tracker.init import read_init
+
+    video = _exists(args.video, "video")
+    init_path = _exists(args.init, "init file")
+    prior = SnippetPrior.load(_exists(args.prior, "prior"))
+    out = check_writable(args.out)
+    frames, fps = read_video(video, max_frames=args.max_frames)
+    init = read_init(init_path, frames.shape[1:3])   # checks the init against the frame size
+    res = reconstruct_video(frames, init, prior, tracker=_options(args.tracker, "--tracker"),
+                            solver=_options(args.solver, "--solver"), feedback=not args.no_feedback,
+                            progress=not args.quiet)
+    paths = write_outputs(out, res, frames, fps)
+    print(f"tracked {res.track.num_frames} frames in {res.seconds[0]:.1f} s, reconstructed in {res.seconds[1]:.1f} s; "
+          f"mean 2D confidence {res.diagnostics.confidence.mean():.2f}, reprojection "
+          f"{float(res.diagnostics.reprojection_px.mean()):.1f} px")
+    for name, p in paths.items():
+        print(f"  {name:<12} {p}")
+
+
+def cmd_demo(args) -> None:
+    from .demo import run_demo
+
+    opts = _options(args.overrides, "demo")
+    known = {"data", "out", "frames", "components", "yaw_deg"}
+    bad = sorted(set(opts) - known)
+    if bad:
+        raise MotionPriorError(f"unknown demo options {bad}; valid: {sorted(known)}")
+    run_demo(out=opts.get("out", args.out), data=str(opts.get("data", "synthetic")),
+             frames=int(opts.get("frames", 90)), components=int(opts.get("components", 16)),
+             yaw_deg=float(opts.get("yaw_deg", 50.0)), progress=not args.quiet)
+
+
+def cmd_track(args) -> None:
+    from .io.video import read_video
+    from .outputs import check_writable
+    from .prior import SnippetPrior
+    from .synth.video import write_video
+    from .tracker import track
+    from .viz.overlay import draw_track
+
+    frames, fps = read_video(_exists(args.video, "video"), max_frames=args.max_frames)
+    prior = SnippetPrior.load(_exists(args.prior, "prior")) if args.prior else None
+    out = check_writable(args.out)
+    tr = track(frames, str(_exists(args.init, "init file")), prior=prior, progress=not args.quiet,
+               **_options(args.tracker, "--tracker"))
+    tr.fps = fps
+    for p in (tr.save(out / "track.npz"), tr.save(out / "track.json"),
+              write_video(out / "overlay.mp4", draw_track(frames, tr), fps)):
+        print(f"  {p}")
+
+
+def _repo_file(*parts: str) -> Path:
+    p = Path(__file__).resolve().parent.parent.joinpath(*parts)
+    if not p.exists():
+        raise MotionPriorError(f"{p} not found: fit-prior runs the repository's train/ script "
+                               "(install motionprior from its source tree with pip install -e .)")
+    return p
+
+
+def cmd_fit_prior(args) -> None:
+    import runpy
+
+    script = _repo_file("train", "fit_prior.py")
+    argv = sys.argv
+    sys.argv = [str(script), *args.overrides]
+    try:
+        runpy.run_path(str(script), run_name="__main__")
+    finally:
+        sys.argv = argv
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="motionprior", description="Bayesian 3D human motion from single-camera video.")
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("reconstruct", help="video + frame-1 init -> 2D track, 3D motion, BVH, videos, plot",
+                       description="Track a video from its frame-1 init, reconstruct the 3D motion and write "
+                                   "track.npz/json, motion3d.npz/json, motion.bvh, overlay.mp4, turntable.mp4 "
+                                   "and summary.png to --out.")
+    r.add_argument("video", help="a video file or a folder of frames")
+    r.add_argument("--init", required=True, help='init JSON: {"frame": 0, "points": {"pelvis": [u, v], ...}}')
+    r.add_argument("--prior", required=True, help="a SnippetPrior checkpoint (motionprior fit-prior)")
+    r.add_argument("--out", required=True, help="output folder")
+    r.add_argument("--max-frames", type=int, default=None, help="stop after this many frames")
+    r.add_argument("--no-feedback", action="store_true", help="track without the prior's 3D feedback")
+    r.add_argument("--tracker", nargs="*", default=[], metavar="KEY=VALUE", help="tracker options (TrackerConfig)")
+    r.add_argument("--solver", nargs="*", default=[], metavar="KEY=VALUE", help="reconstruction options (ReconstructConfig)")
+    r.add_argument("--quiet", action="store_true")
+    r.set_defaults(run=cmd_reconstruct)
+    d = sub.add_parser("demo", help="the whole system on a held-out motion (built-in data; data=cmu for CMU)",
+                       description="Generate motions, fit a prior, render a held-out motion, track it from its "
+                                   "true frame-1 points, reconstruct it, print the errors and write every output. "
+                                   "Options as key=value: data=synthetic|cmu, out=DIR, frames=N, components=K, yaw_deg=D.")
+    d.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    d.add_argument("--quiet", action="store_true")
+    d.set_defaults(run=cmd_demo)
+    f = sub.add_parser("fit-prior", help="train a prior (train/fit_prior.py; Hydra overrides)", add_help=False,
+                       description="Runs train/fit_prior.py with Hydra overrides, e.g. data=cmu checkpoint=out/prior.pt.")
+    f.add_argument("overrides", nargs=argparse.REMAINDER)
+    f.set_defaults(run=cmd_fit_prior)
+    t = sub.add_parser("track", help="only the 2D tracker: writes track.npz/json and overlay.mp4")
+    t.add_argument("video")
+    t.add_argument("--init", required=True)
+    t.add_argument("--prior", default=None, help="a SnippetPrior checkpoint: turns on the 3D feedback")
+    t.add_argument("--out", required=True)
+    t.add_argument("--max-frames", type=int, default=None)
+    t.add_argument("--tracker", nargs="*", default=[], metavar="KEY=VALUE")
+    t.add_argument("--quiet", action="store_true")
+    t.set_defaults(run=cmd_track)
+    m = sub.add_parser("make-init", help="write a frame-1 init JSON from detector output or typed points",
+                       add_help=False)
+    m.add_argument("args", nargs=argparse.REMAINDER)
+    m.set_defaults(run=None)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["make-init"]:
+        from .tracker.make_init import main as make_init
+
+        return make_init(argv[1:])
+    if argv[:1] == ["fit-prior"] and any(a in ("-h", "--help") for a in argv[1:]):
+        argv = ["fit-prior", "--help"]  # Hydra's own help
+    args = build_parser().parse_args(argv)
+    try:
+        args.run(args)
+    except MotionPriorError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,108 @@
+"""The end-to-end demo: fit a prior, render a held-out motion, track it, reconstruct it.
+
+Runs on built-in generated motions (no downloads, no shared data) or, with ``data="cmu"``,
+on the CMU motion capture under ``$MOTIONPRIOR_DATA``. The frame-1 initialisation is the
+held-out motion's true first-frame points, as a user would click them by hand.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from .camera import to_camera
+from .datasets import build_dataset, split_by_subject
+from .errors import MotionPriorError
+from .metrics import mpjpe, p_mpjpe
+from .motion import Motion
+from .outputs import write_outputs
+from .pipeline import VideoReconstruction, reconstruct_video
+from .prior import PriorConfig, SnippetPrior
+from .snippets import snippets_from_motions
+from .synth import generate_dataset, generate_motion
+from .synth.video import render_video, write_video
+from .tracker.init import write_init
+
+
+@dataclass
+class DemoResult:
+    """Attributes:
+        mpjpe_mm, p_mpjpe_mm: 3D errors against the truth (camera frame), mm.
+        error2d_px: mean 2D tracking error, pixels.
+        seconds: total wall time.
+        outputs: the files written, by name.
+        result: the :class:`~motionprior.pipeline.VideoReconstruction`.
+    """
+
+    mpjpe_mm: float
+    p_mpjpe_mm: float
+    error2d_px: float
+    seconds: float
+    outputs: dict[str, Path]
+    result: VideoReconstruction
+
+
+def _motions(data: str, fps: float) -> tuple[list[Motion], Motion]:
+    """Training motions and one held-out motion (a subject the prior does not see)."""
+    if data == "synthetic":
+        train = generate_dataset(num_subjects=10, motions_per_subject=6, num_frames=150, seed=0)
+        test = generate_motion("walk", num_frames=150, rng=np.random.default_rng(2024))
+        return train, test
+    if data == "cmu":
+        root = os.environ.get("MOTIONPRIOR_DATA")
+        if not root:
+            raise MotionPriorError("demo data=cmu reads $MOTIONPRIOR_DATA/mocap/cmu; set MOTIONPRIOR_DATA (e.g. ../shared)")
+        motions = build_dataset("folder", root=str(Path(root) / "mocap" / "cmu"),
+                                exclude=["daz/standard.bvh", "original/fairmotion/01_01.bvh"], fps=fps, progress=False)
+        split = split_by_subject(motions, ["7", "131"], 0.0)
+        held = sorted(split.val, key=lambda m: m.name)
+        return split.train, held[0]
+    raise MotionPriorError(f"demo data must be 'synthetic' or 'cmu'; got {data!r}")
+
+
+def run_demo(out: str | os.PathLike = "out/demo", data: str = "synthetic", frames: int = 90,
+             components: int = 16, yaw_deg: float = 50.0, progress: bool = True) -> DemoResult:
+    """Run the whole system on a held-out motion and write every output to ``out``.
+
+    Example:
+        >>> from motionprior.demo import run_demo                        # doctest: +SKIP
+        >>> r = run_demo("out/demo")                                     # doctest: +SKIP
+        >>> round(r.p_mpjpe_mm)                                          # doctest: +SKIP
+        60
+    """
+    t0 = time.perf_counter()
+    say = print if progress else (lambda *a, **k: None)
+    out = Path(out)
+    fps = 30.0
+    say(f"[1/5] motions ({data})", flush=True)
+    train, test = _motions(data, fps)
+    say(f"[2/5] fitting a prior on {len(train)} motions (K = {components})", flush=True)
+    x = snippets_from_motions(train, 11, 2, mirror=True)
+    prior = SnippetPrior(PriorConfig(num_components=components, rank=30)).fit(x)
+    test = test.slice(0, frames)
+    theta = float(np.deg2rad(yaw_deg))
+    say(f"[3/5] rendering {test.num_frames} frames of the held-out motion {test.name!r}", flush=True)
+    vid = render_video(test, theta=theta, image_size=(240, 320), body_height_px=170, seed=1)
+    say("[4/5] tracking (with 3D feedback) and reconstructing", flush=True)
+    res = reconstruct_video(vid.frames, vid.points2d[0], prior, progress=progress)
+    truth = to_camera(torch.as_tensor(test.joints, dtype=torch.float64), torch.tensor(theta, dtype=torch.float64))
+    pred = torch.as_tensor(res.joints3d, dtype=torch.float64)
+    e3 = 1000 * float(mpjpe(pred, truth))
+    p3 = 1000 * float(p_mpjpe(pred, truth))
+    e2 = float(np.linalg.norm(res.track.points - vid.points2d, axis=-1).mean())
+    say("[5/5] writing outputs", flush=True)
+    paths = {"prior": prior.save(out / "prior.pt"),
+             "video": write_video(out / "video.mp4", vid.frames, vid.fps),
+             "init": write_init(out / "init.json", vid.points2d[0], frame=0)}
+    paths.update(write_outputs(out, res, vid.frames, fps=vid.fps))
+    seconds = time.perf_counter() - t0
+    say(f"errors against the truth: MPJPE {e3:.1f} mm, P-MPJPE {p3:.1f} mm, 2D {e2:.2f} px; "
+        f"{seconds:.0f} s in all (tracking {res.seconds[0]:.0f} s, reconstruction {res.seconds[1]:.1f} s)")
+    for name, p in paths.items():
+        say(f"  {name:<10} {p}")
+    return DemoResult(e3, p3, e2, seconds, paths, res)

@@ -1,0 +1,106 @@
+"""Writing a video reconstruction to a folder: arrays, JSON, BVH, videos and a summary plot.
+
+Everything is computed first and each file is written atomically, so a failure leaves no
+half-written file behind.
+
+Files (``out/``):
+
+=================  ==========================================================================
+``track.npz/json``  the 2D track: points ``(T, J, 2)`` px, confidence, patch parameters
+``motion3d.npz``    ``joints3d`` ``(T, J, 3)`` m, camera frame, on constant bone lengths (what the
+                    BVH holds); ``joints3d_raw`` (the reconstruction itself), ``joint_std``,
+                    ``joints_world`` (Y up), per-snippet cameras, diagnostics
+``motion3d.json``   the same joints, names and frames as JSON
+``motion.bvh``      the motion on a skeleton with the mean bone lengths (opens in Blender)
+``overlay.mp4``     the tracked patch model over the frames
+``turntable.mp4``   the frames beside the 3D skeleton seen from a turning viewpoint
+``summary.png``     uncertainty, confidence and depth over time, and a few poses
+=================  ==========================================================================
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import atomic_write
+from .errors import MotionPriorError
+from .skeleton import JOINT_NAMES
+
+#: Camera frame (x right, y down, z away) <-> world frame (Y up) at yaw 0: ``diag(1, -1, -1)``.
+_FLIP = np.array([1.0, -1.0, -1.0])
+
+
+def camera_to_world(joints: np.ndarray) -> np.ndarray:
+    """``(T, J, 3)`` camera-frame metres -> world metres (Y up, the camera looking along -Z)."""
+    return joints * _FLIP
+
+
+def check_writable(out: str | Path) -> Path:
+    """Make ``out`` (a folder) or fail with a clear error before any work is done."""
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".motionprior_write_test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as e:
+        raise MotionPriorError(f"output folder {out} cannot be written: {e.strerror or e}") from e
+    return out
+
+
+def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views: bool = True) -> dict[str, Path]:
+    """Write every output of a :class:`~motionprior.pipeline.VideoReconstruction`.
+
+    Args:
+        out: folder (created).
+        result: the video reconstruction.
+        frames: ``(T_video, H, W, 3)`` uint8 RGB frames of the video.
+        fps: frame rate of the videos written.
+        views: also write the overlay and turntable videos and the summary plot.
+
+    Returns:
+        ``{name: path}`` of the files written.
+    """
+    from .io.bvh_export import rigid_joints, write_bvh
+    from .viz.overlay import draw_track
+    from .viz.skeleton3d import save_figure, summary_figure, turntable_video
+
+    out = check_writable(out)
+    tr, res = result.track, result.reconstruction
+    raw = np.asarray(result.joints3d, dtype=np.float64)
+    rigid = rigid_joints(raw)  # bone lengths do not depend on the frame
+    d = result.diagnostics
+    arrays = dict(joints3d=rigid.astype(np.float32), joints3d_raw=raw.astype(np.float32),
+                  joint_std=np.asarray(result.joint_std, np.float32),
+                  joints_world=camera_to_world(rigid).astype(np.float32), frames=result.frames,
+                  theta=res.theta.numpy(), scale=res.scale.numpy(), translation=res.translation.numpy(),
+                  window_starts=res.window_starts.numpy(), component=res.component.numpy(),
+                  snippet_log_posterior=res.snippet_log_posterior.numpy(),
+                  confidence=d.confidence, reprojection_px=d.reprojection_px, joint_std_mm=d.joint_std_mm,
+                  inlier=d.inlier, fps=np.array(fps), joint_names=np.array(JOINT_NAMES))
+    doc = {"joint_names": list(JOINT_NAMES), "units": "metres", "frame": "camera: x right, y down, z away",
+           "fps": fps, "frames": [{"frame": int(f), "joints3d": np.round(j, 5).tolist(),
+                                   "std": np.round(s, 5).tolist()}
+                                  for f, j, s in zip(result.frames, rigid, np.asarray(result.joint_std))]}
+    video = frames[result.frames]
+    rendered = {}
+    if views:
+        rendered["overlay"] = draw_track(frames, tr)
+        rendered["turntable"] = turntable_video(video, raw)
+        fig = summary_figure(raw, np.asarray(result.joint_std), tr.points, tr.confidence, fps)
+    paths = {"track_npz": tr.save(out / "track.npz"), "track_json": tr.save(out / "track.json"),
+             "motion_npz": atomic_write(out / "motion3d.npz", lambda t: np.savez_compressed(t, **arrays), suffix=".npz"),
+             "motion_json": atomic_write(out / "motion3d.json", lambda t: Path(t).write_text(json.dumps(doc)), suffix=".json")}
+    write_bvh(out / "motion.bvh", camera_to_world(rigid), fps)
+    paths["bvh"] = out / "motion.bvh"
+    if views:
+        from .synth.video import write_video
+
+        paths["overlay"] = write_video(out / "overlay.mp4", rendered["overlay"], fps)
+        paths["turntable"] = write_video(out / "turntable.mp4", rendered["turntable"], fps)
+        save_figure(fig, out / "summary.png")
+        paths["summary"] = out / "summary.png"
+    return paths

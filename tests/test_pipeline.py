@@ -1,0 +1,116 @@
+"""reconstruct_video, the output folder, the CLI and the demo, end to end on small synthetic cases."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+import motionprior as mp
+from motionprior.cli import main as cli
+from motionprior.synth import generate_dataset, generate_motion
+from motionprior.synth.video import render_video, write_video
+from motionprior.tracker.init import write_init
+
+
+@pytest.fixture(scope="module")
+def prior():
+    motions = generate_dataset(num_subjects=6, motions_per_subject=4, num_frames=90, kinds=["walk", "idle"], seed=4)
+    x = mp.snippets_from_motions(motions, 11, 2, mirror=True)
+    return mp.SnippetPrior(mp.PriorConfig(num_components=4, rank=20, kmeans_restarts=1)).fit(x)
+
+
+@pytest.fixture(scope="module")
+def clip():
+    m = generate_motion("walk", num_frames=16, rng=np.random.default_rng(8))
+    return m, render_video(m, theta=0.8, image_size=(160, 200), body_height_px=120, seed=2)
+
+
+def test_reconstruct_video_tracks_and_lifts(prior, clip):
+    m, vid = clip
+    res = mp.reconstruct_video(vid.frames, vid.points2d[0], prior)
+    T = vid.num_frames
+    assert res.joints3d.shape == (T, 20, 3) and res.joint_std.shape == (T, 20)
+    assert res.track.points.shape == (T, 20, 2)
+    assert np.linalg.norm(res.track.points - vid.points2d, axis=-1).mean() < 5.0
+    truth = mp.camera.to_camera(torch.as_tensor(m.joints).double(), torch.tensor(0.8).double())
+    err = 1000 * float(mp.metrics.p_mpjpe(torch.as_tensor(res.joints3d).double(), truth))
+    flat = truth.clone()
+    flat[..., 2] = 0
+    assert err < 0.8 * 1000 * float(mp.metrics.p_mpjpe(flat, truth))
+    d = res.diagnostics
+    assert d.reprojection_px.shape == (T,) and np.nanmean(d.reprojection_px) < 10.0
+
+
+def test_outputs_are_written_and_the_bvh_round_trips(prior, clip, tmp_path):
+    from motionprior.outputs import camera_to_world, write_outputs
+
+    _, vid = clip
+    res = mp.reconstruct_video(vid.frames, vid.points2d[0], prior)
+    paths = write_outputs(tmp_path, res, vid.frames, fps=30.0)
+    for name in ("track_npz", "track_json", "motion_npz", "motion_json", "bvh", "overlay", "turntable", "summary"):
+        assert paths[name].stat().st_size > 0, name
+    z = np.load(paths["motion_npz"])
+    back = mp.load_motion(paths["bvh"])
+    assert back.num_frames == vid.num_frames
+    err = np.abs(back.joints - camera_to_world(z["joints3d"])).max()
+    assert err < 1e-3, err
+    # the rigid joints stay close to the reconstruction itself
+    assert np.linalg.norm(z["joints3d"] - z["joints3d_raw"], axis=-1).mean() < 0.03
+    doc = json.loads(paths["motion_json"].read_text())
+    assert len(doc["frames"]) == vid.num_frames
+    assert not list(tmp_path.glob(".*"))
+
+
+def test_cli_reconstruct_end_to_end_and_bad_input(prior, clip, tmp_path, capsys):
+    _, vid = clip
+    video = write_video(tmp_path / "clip.mp4", vid.frames, 30.0)
+    init = write_init(tmp_path / "init.json", vid.points2d[0])
+    ckpt = prior.save(tmp_path / "prior.pt")
+    out = tmp_path / "out"
+    assert cli(["reconstruct", str(video), "--init", str(init), "--prior", str(ckpt), "--out", str(out), "--quiet"]) == 0
+    assert (out / "motion.bvh").exists() and (out / "turntable.mp4").exists()
+    # bad input: a clear message naming the file, status 2, nothing written
+    cases = {
+        "missing video": ([str(tmp_path / "nope.mp4"), "--init", str(init)], "nope.mp4"),
+        "unreadable video": ([str(init), "--init", str(init)], "init.json"),
+        "missing prior": ([str(video), "--init", str(init), "--prior", str(tmp_path / "p.pt")], "p.pt"),
+    }
+    (tmp_path / "big.json").write_text(json.dumps({"frame": 0, "points": {"pelvis": [900.0, 50.0], "neck": [10, 10]}}))
+    cases["init for another frame size"] = ([str(video), "--init", str(tmp_path / "big.json")], "pelvis")
+    (tmp_path / "bad.pt").write_bytes(b"not a checkpoint")
+    cases["bad prior"] = ([str(video), "--init", str(init), "--prior", str(tmp_path / "bad.pt")], "bad.pt")
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    cases["unwritable out"] = ([str(video), "--init", str(init), "--out", str(blocker / "sub")], "cannot be written")
+    for name, (args, needle) in cases.items():
+        argv = ["reconstruct", *args]
+        if "--prior" not in argv:
+            argv += ["--prior", str(ckpt)]
+        if "--out" not in argv:
+            argv += ["--out", str(tmp_path / f"o_{name.replace(' ', '_')}")]
+        capsys.readouterr()
+        assert cli(argv + ["--quiet"]) == 2, name
+        err = capsys.readouterr().err
+        assert "error:" in err and needle in err, (name, err)
+        o = Path(argv[argv.index("--out") + 1])
+        assert not (o.is_dir() and any(o.iterdir())), name
+
+
+def test_cli_help_for_every_command(capsys):
+    for cmd in ("reconstruct", "demo", "track"):
+        with pytest.raises(SystemExit) as e:
+            cli([cmd, "--help"])
+        assert e.value.code == 0
+        assert "usage" in capsys.readouterr().out
+
+
+def test_demo_runs_and_writes_every_output(tmp_path):
+    from motionprior.demo import run_demo
+
+    r = run_demo(tmp_path / "demo", frames=14, components=4, progress=False)
+    for name in ("prior", "video", "init", "bvh", "overlay", "turntable", "summary", "motion_npz", "track_json"):
+        assert r.outputs[name].stat().st_size > 0, name
+    assert r.error2d_px < 5.0
+    assert 0 < r.p_mpjpe_mm < 150
