@@ -50,11 +50,43 @@ def cmd_reconstruct(args) -> None:
                             solver=_options(args.solver, "--solver"), feedback=not args.no_feedback,
                             progress=not args.quiet)
     paths = write_outputs(out, res, frames, fps)
+    if args.tensorboard:
+        _log(args.tensorboard, res, frames)
+        paths["tensorboard"] = Path(args.tensorboard)
     print(f"tracked {res.track.num_frames} frames in {res.seconds[0]:.1f} s, reconstructed in {res.seconds[1]:.1f} s; "
           f"mean 2D confidence {res.diagnostics.confidence.mean():.2f}, reprojection "
           f"{float(res.diagnostics.reprojection_px.mean()):.1f} px")
     for name, p in paths.items():
         print(f"  {name:<12} {p}")
+
+
+def _log(log_dir: str, res, frames) -> None:
+    """Scalars per frame and per snippet, the chosen components, overlay and 3D pose images."""
+    import numpy as np
+    from torch.utils.tensorboard import SummaryWriter
+
+    from .viz.overlay import draw_track
+    from .viz.skeleton3d import turntable_video
+
+    rec, d = res.reconstruction, res.diagnostics
+    writer = SummaryWriter(log_dir=log_dir)
+    try:
+        for i, f in enumerate(res.frames):
+            for name, v in (("confidence", d.confidence[i]), ("reprojection_px", d.reprojection_px[i]),
+                            ("joint_std_mm", d.joint_std_mm[i]), ("inlier", d.inlier[i])):
+                if np.isfinite(v):
+                    writer.add_scalar(f"frame/{name}", float(v), int(f))
+        for n, (obj, comp) in enumerate(zip(rec.snippet_log_posterior.tolist(), rec.component.tolist())):
+            writer.add_scalar("snippet/log_posterior", obj, n)
+            writer.add_scalar("snippet/component", comp, n)
+        writer.add_histogram("snippet/components", rec.component, 0)
+        over = draw_track(frames, res.track)
+        turn = turntable_video(frames[res.frames], res.joints3d)
+        for i in np.linspace(0, len(over) - 1, min(4, len(over))).astype(int):
+            writer.add_image("images/overlay", over[i], int(res.frames[i]), dataformats="HWC")
+            writer.add_image("images/pose3d", turn[i], int(res.frames[i]), dataformats="HWC")
+    finally:
+        writer.close()
 
 
 def cmd_demo(args) -> None:
@@ -65,9 +97,10 @@ def cmd_demo(args) -> None:
     bad = sorted(set(opts) - known)
     if bad:
         raise MotionPriorError(f"unknown demo options {bad}; valid: {sorted(known)}")
-    run_demo(out=opts.get("out", args.out), data=str(opts.get("data", "synthetic")),
+    r = run_demo(out=opts.get("out", args.out), data=str(opts.get("data", "synthetic")),
              frames=int(opts.get("frames", 90)), components=int(opts.get("components", 16)),
              yaw_deg=float(opts.get("yaw_deg", 50.0)), progress=not args.quiet)
+    print(r.summary())
 
 
 def cmd_track(args) -> None:
@@ -124,6 +157,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-feedback", action="store_true", help="track without the prior's 3D feedback")
     r.add_argument("--tracker", nargs="*", default=[], metavar="KEY=VALUE", help="tracker options (TrackerConfig)")
     r.add_argument("--solver", nargs="*", default=[], metavar="KEY=VALUE", help="reconstruction options (ReconstructConfig)")
+    r.add_argument("--tensorboard", default=None, metavar="DIR",
+                   help="also log per-frame and per-snippet scalars, components and images to DIR")
     r.add_argument("--quiet", action="store_true")
     r.set_defaults(run=cmd_reconstruct)
     d = sub.add_parser("demo", help="the whole system on a held-out motion (built-in data; data=cmu for CMU)",

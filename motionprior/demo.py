@@ -46,6 +46,14 @@ class DemoResult:
     outputs: dict[str, Path]
     result: VideoReconstruction
 
+    def summary(self) -> str:
+        """The errors, the time and the files, as printed by ``motionprior demo``."""
+        lines = [f"errors against the truth: MPJPE {self.mpjpe_mm:.1f} mm, P-MPJPE {self.p_mpjpe_mm:.1f} mm, "
+                 f"2D {self.error2d_px:.2f} px; {self.seconds:.0f} s in all (tracking {self.result.seconds[0]:.0f} s, "
+                 f"reconstruction {self.result.seconds[1]:.1f} s)"]
+        lines += [f"  {name:<12} {p}" for name, p in self.outputs.items()]
+        return "\n".join(lines)
+
 
 def _motions(data: str, fps: float) -> tuple[list[Motion], Motion]:
     """Training motions and one held-out motion (a subject the prior does not see)."""
@@ -100,9 +108,4 @@ def run_demo(out: str | os.PathLike = "out/demo", data: str = "synthetic", frame
              "video": write_video(out / "video.mp4", vid.frames, vid.fps),
              "init": write_init(out / "init.json", vid.points2d[0], frame=0)}
     paths.update(write_outputs(out, res, vid.frames, fps=vid.fps))
-    seconds = time.perf_counter() - t0
-    say(f"errors against the truth: MPJPE {e3:.1f} mm, P-MPJPE {p3:.1f} mm, 2D {e2:.2f} px; "
-        f"{seconds:.0f} s in all (tracking {res.seconds[0]:.0f} s, reconstruction {res.seconds[1]:.1f} s)")
-    for name, p in paths.items():
-        say(f"  {name:<10} {p}")
-    return DemoResult(e3, p3, e2, seconds, paths, res)
+    return DemoResult(e3, p3, e2, time.perf_counter() - t0, paths, res)

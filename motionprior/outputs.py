@@ -15,6 +15,7 @@ Files (``out/``):
 ``overlay.mp4``     the tracked patch model over the frames
 ``turntable.mp4``   the frames beside the 3D skeleton seen from a turning viewpoint
 ``summary.png``     uncertainty, confidence and depth over time, and a few poses
+``preview.jpg``     two moments: the overlay beside the turned 3D view
 =================  ==========================================================================
 """
 
@@ -103,4 +104,22 @@ def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views
         paths["turntable"] = write_video(out / "turntable.mp4", rendered["turntable"], fps)
         save_figure(fig, out / "summary.png")
         paths["summary"] = out / "summary.png"
+        paths["preview"] = write_preview(out / "preview.jpg", rendered["overlay"], rendered["turntable"])
     return paths
+
+
+def write_preview(path: Path, overlay: np.ndarray, turntable: np.ndarray) -> Path:
+    """A JPEG of two moments (a quarter and three quarters in): the overlay frame beside the
+    3D panel of the turntable video. ``overlay (T, H, W, 3)``, ``turntable (T, H, W + W3, 3)``."""
+    import cv2
+
+    W = overlay.shape[2]
+    rows = [np.concatenate([overlay[i], turntable[i][:, W:]], 1)
+            for i in sorted({len(overlay) // 4, (3 * len(overlay)) // 4})]
+    img = cv2.cvtColor(np.concatenate(rows, 0), cv2.COLOR_RGB2BGR)
+
+    def save(tmp: str) -> None:
+        if not cv2.imwrite(tmp, img, [cv2.IMWRITE_JPEG_QUALITY, 90]):
+            raise MotionPriorError(f"could not write {path}")
+
+    return atomic_write(path, save, suffix=".jpg")

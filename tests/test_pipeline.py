@@ -49,7 +49,7 @@ def test_outputs_are_written_and_the_bvh_round_trips(prior, clip, tmp_path):
     _, vid = clip
     res = mp.reconstruct_video(vid.frames, vid.points2d[0], prior)
     paths = write_outputs(tmp_path, res, vid.frames, fps=30.0)
-    for name in ("track_npz", "track_json", "motion_npz", "motion_json", "bvh", "overlay", "turntable", "summary"):
+    for name in ("track_npz", "track_json", "motion_npz", "motion_json", "bvh", "overlay", "turntable", "summary", "preview"):
         assert paths[name].stat().st_size > 0, name
     z = np.load(paths["motion_npz"])
     back = mp.load_motion(paths["bvh"])
@@ -69,8 +69,11 @@ def test_cli_reconstruct_end_to_end_and_bad_input(prior, clip, tmp_path, capsys)
     init = write_init(tmp_path / "init.json", vid.points2d[0])
     ckpt = prior.save(tmp_path / "prior.pt")
     out = tmp_path / "out"
-    assert cli(["reconstruct", str(video), "--init", str(init), "--prior", str(ckpt), "--out", str(out), "--quiet"]) == 0
+    tb = tmp_path / "tb"
+    assert cli(["reconstruct", str(video), "--init", str(init), "--prior", str(ckpt), "--out", str(out), "--quiet",
+                "--tensorboard", str(tb)]) == 0
     assert (out / "motion.bvh").exists() and (out / "turntable.mp4").exists()
+    assert any(p.name.startswith("events.out.tfevents") for p in tb.iterdir())
     # bad input: a clear message naming the file, status 2, nothing written
     cases = {
         "missing video": ([str(tmp_path / "nope.mp4"), "--init", str(init)], "nope.mp4"),
