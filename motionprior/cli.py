@@ -1,4 +1,4 @@
-"""The ``motionprior`` command: ``reconstruct``, ``demo``, ``fit-prior``, ``make-init``, ``track``.
+"""The ``motionprior`` command: ``reconstruct``, ``demo``, ``fit-prior``, ``track``, ``detect``, ``make-init``.
 
 Every command has ``--help``. Bad input prints ``error: ...`` naming the file and the problem
 and exits with status 2; nothing is left half-written.
@@ -122,6 +122,46 @@ def cmd_track(args) -> None:
         print(f"  {p}")
 
 
+def cmd_detect(args) -> None:
+    import json
+
+    import numpy as np
+
+    from .atomic import atomic_write
+    from .detect import detect_video
+    from .io.video import read_video
+    from .outputs import check_writable
+    from .tracker.init import init_from_keypoints
+    from .skeleton import JOINT_NAMES
+
+    frames, fps = read_video(_exists(args.video, "video"), max_frames=args.max_frames)
+    out = check_writable(args.out)
+    kp = detect_video(frames, progress=not args.quiet)
+    init = init_from_keypoints(kp, frame=args.frame, min_confidence=args.min_confidence)
+    doc = {"joint_names": list(JOINT_NAMES), "image_size": [kp.height, kp.width], "fps": fps,
+           "detector": "mediapipe pose 0.10.21 (pose_landmark_full)",
+           "frames": [{"frame": t, "points": np.where(np.isfinite(p), np.round(p, 3), None).tolist(),
+                       "confidence": np.round(c, 3).tolist()} for t, (p, c) in enumerate(zip(kp.points, kp.confidence))]}
+    written = [atomic_write(out / "detections.json", lambda t: Path(t).write_text(json.dumps(doc)), suffix=".json"),
+               atomic_write(out / "init.json", lambda t: Path(t).write_text(json.dumps(init, indent=1)), suffix=".json")]
+    if args.prior:
+        from .io.bvh_export import write_bvh
+        from .outputs import camera_to_world
+        from .prior import SnippetPrior
+        from .reconstruct import reconstruct
+
+        prior = SnippetPrior.load(_exists(args.prior, "prior"))
+        res = reconstruct(kp.points, prior, confidence=np.where(kp.confidence >= args.min_confidence, kp.confidence, 0))
+        joints = res.joints3d.numpy()
+        written.append(atomic_write(out / "motion3d_detector.npz", lambda t: np.savez_compressed(
+            t, joints3d=joints, joint_std=res.joint_std.numpy(), joint_names=np.array(JOINT_NAMES)), suffix=".npz"))
+        write_bvh(out / "motion_detector.bvh", camera_to_world(joints), fps)
+        written.append(out / "motion_detector.bvh")
+    print(f"detected a person in {int(np.isfinite(kp.points).all(-1).any(-1).sum())} of {kp.num_frames} frames")
+    for p in written:
+        print(f"  {p}")
+
+
 def _repo_file(*parts: str) -> Path:
     p = Path(__file__).resolve().parent.parent.joinpath(*parts)
     if not p.exists():
@@ -182,6 +222,18 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--tracker", nargs="*", default=[], metavar="KEY=VALUE")
     t.add_argument("--quiet", action="store_true")
     t.set_defaults(run=cmd_track)
+    e = sub.add_parser("detect", help="MediaPipe 2D detection (motionprior[detect]): init.json, detections, optional lift",
+                       description="Detect the 20 body points in every frame with MediaPipe Pose; write "
+                                   "detections.json and a frame-1 init.json, and with --prior lift the detector-only "
+                                   "track to motion3d_detector.npz and motion_detector.bvh.")
+    e.add_argument("video")
+    e.add_argument("--out", required=True)
+    e.add_argument("--frame", type=int, default=0, help="frame of the init file")
+    e.add_argument("--min-confidence", type=float, default=0.5)
+    e.add_argument("--prior", default=None, help="a SnippetPrior checkpoint: also lift the detections to 3D")
+    e.add_argument("--max-frames", type=int, default=None)
+    e.add_argument("--quiet", action="store_true")
+    e.set_defaults(run=cmd_detect)
     m = sub.add_parser("make-init", help="write a frame-1 init JSON from detector output or typed points",
                        add_help=False)
     m.add_argument("args", nargs=argparse.REMAINDER)
