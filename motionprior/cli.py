@@ -99,7 +99,7 @@ def cmd_demo(args) -> None:
         raise MotionPriorError(f"unknown demo options {bad}; valid: {sorted(known)}")
     r = run_demo(out=opts.get("out", args.out), data=str(opts.get("data", "synthetic")),
              frames=int(opts.get("frames", 90)), components=int(opts.get("components", 16)),
-             yaw_deg=float(opts.get("yaw_deg", 50.0)), progress=not args.quiet)
+             yaw_deg=float(opts.get("yaw_deg", 30.0)), progress=not args.quiet)
     print(r.summary())
 
 
@@ -204,7 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="the whole system on a held-out motion (built-in data; data=cmu for CMU)",
                        description="Generate motions, fit a prior, render a held-out motion, track it from its "
                                    "true frame-1 points, reconstruct it, print the errors and write every output. "
-                                   "Options as key=value: data=synthetic|cmu, out=DIR, frames=N, components=K, yaw_deg=D.")
+                                   "Options as key=value: data=synthetic|cmu, out=DIR, frames=N, components=K, yaw_deg=D (the angle between the motion's travel and the line of sight).")
     d.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     d.add_argument("--quiet", action="store_true")

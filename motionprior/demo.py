@@ -73,9 +73,22 @@ def _motions(data: str, fps: float) -> tuple[list[Motion], Motion]:
     raise MotionPriorError(f"demo data must be 'synthetic' or 'cmu'; got {data!r}")
 
 
+def camera_yaw(motion: Motion, across_deg: float) -> float:
+    """A yaw (radians) that films the motion's overall travel at ``across_deg`` from the line
+    of sight, so a walker stays in the frame; ``across_deg`` itself for a motion that stays put."""
+    d = motion.joints[-1, 0] - motion.joints[0, 0]
+    if np.hypot(d[0], d[2]) < 0.3:
+        return float(np.deg2rad(across_deg))
+    # the image x axis is (cos yaw, sin yaw) in the world's (x, z): put the travel at across_deg from depth
+    return float(np.arctan2(d[2], d[0]) + np.deg2rad(90.0 - across_deg))
+
+
 def run_demo(out: str | os.PathLike = "out/demo", data: str = "synthetic", frames: int = 90,
-             components: int = 16, yaw_deg: float = 50.0, progress: bool = True) -> DemoResult:
+             components: int = 16, yaw_deg: float = 30.0, progress: bool = True) -> DemoResult:
     """Run the whole system on a held-out motion and write every output to ``out``.
+
+    The camera films the motion's travel at ``yaw_deg`` from the line of sight (see
+    :func:`camera_yaw`), at 320x240 with a 170 px tall body.
 
     Example:
         >>> from motionprior.demo import run_demo                        # doctest: +SKIP
@@ -93,7 +106,7 @@ def run_demo(out: str | os.PathLike = "out/demo", data: str = "synthetic", frame
     x = snippets_from_motions(train, 11, 2, mirror=True)
     prior = SnippetPrior(PriorConfig(num_components=components, rank=30)).fit(x)
     test = test.slice(0, frames)
-    theta = float(np.deg2rad(yaw_deg))
+    theta = camera_yaw(test, yaw_deg)
     say(f"[3/5] rendering {test.num_frames} frames of the held-out motion {test.name!r}", flush=True)
     vid = render_video(test, theta=theta, image_size=(240, 320), body_height_px=170, seed=1)
     say("[4/5] tracking (with 3D feedback) and reconstructing", flush=True)
