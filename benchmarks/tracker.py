@@ -142,6 +142,8 @@ def run_speed(prior) -> None:
     print("\n| image | body height px | frames/s (full) | frames/s (no 3D feedback) |")
     print("|---|---|---|---|")
     m = generate_motion("walk", num_frames=30, rng=np.random.default_rng(5))
+    warm = render_video(m.slice(0, 12), theta=1.2, image_size=(240, 320), body_height_px=180)
+    track(warm.frames, warm.points2d[0], prior=prior)  # one-off costs: the prior's cached tensors, first calls
     for size, h in (((240, 320), 180), ((480, 640), 360)):
         vid = render_video(m, theta=1.2, image_size=size, body_height_px=h)
         full = track(vid.frames, vid.points2d[0], prior=prior)
