@@ -148,8 +148,24 @@ def run(args: argparse.Namespace) -> list[Path]:
     written = [write_init(args.out, points, init.frame)]
     if image is not None:
         png = Path(args.png) if args.png else Path(args.out).with_suffix(".png")
-        written.append(draw_init(image, full, png, given=init.given))
+        written.append(draw_init(image, full, png, given=init.given, polygons=_patches(full)))
     return written
+
+
+def _patches(points):
+    """The tracker's 14 patch outlines for a complete initial pose, or None if it is degenerate."""
+    import torch
+
+    from .body import constants_from_points, fit_parameters, part_polygons
+
+    if not np.isfinite(points).all():
+        return None
+    pose = torch.as_tensor(points, dtype=torch.float64)
+    try:
+        const = constants_from_points(pose)
+    except MotionPriorError:
+        return None
+    return part_polygons(fit_parameters(pose, const), const).numpy()
 
 
 def main(argv: list[str] | None = None) -> int:
