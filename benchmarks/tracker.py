@@ -15,7 +15,9 @@ Cases:
 Methods: the full tracker (multi-frame templates, support maps, 3D feedback from the prior),
 the tracker with a single-frame template (Ju et al.), without support maps, without 3D
 feedback, and OpenCV's pyramidal Lucas-Kanade tracking of the initial points.
-Without ``--prior`` a prior is fitted on built-in synthetic motions (the cases are held out).
+Without ``--prior`` a prior is fitted on built-in synthetic motions for the synthetic cases (the
+cases are held out) and, for JHMDB, on the CMU motion capture in $MOTIONPRIOR_DATA (real motion
+for real video).
 """
 
 from __future__ import annotations
@@ -151,6 +153,19 @@ def run_speed(prior) -> None:
         print(f"| {size[1]}x{size[0]} | {h} | {full.num_frames / full.seconds:.1f} | {bare.num_frames / bare.seconds:.1f} |", flush=True)
 
 
+def cmu_prior(root: Path, components: int = 16) -> SnippetPrior | None:
+    """A prior of the CMU motion capture under ``root`` (None when it is absent)."""
+    from motionprior.datasets import build_dataset
+
+    cmu = root / "mocap" / "cmu"
+    if not cmu.exists():
+        return None
+    motions = build_dataset("folder", root=str(cmu), exclude=["daz/standard.bvh", "original/fairmotion/01_01.bvh"],
+                            fps=30.0, progress=False)
+    x = snippets_from_motions(motions, 11, 2, mirror=True)
+    return SnippetPrior(PriorConfig(num_components=components, rank=30)).fit(x)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--prior", default=None, help="SnippetPrior checkpoint for the 3D feedback")
@@ -167,7 +182,10 @@ def main() -> None:
     if "synthetic" not in args.skip:
         run_synthetic(prior, args.frames)
     if "jhmdb" not in args.skip:
-        run_jhmdb(prior, Path(os.environ.get("MOTIONPRIOR_DATA", "../shared")))
+        root = Path(os.environ.get("MOTIONPRIOR_DATA", "../shared"))
+        real = prior if args.prior else cmu_prior(root)
+        print(f"\nJHMDB prior: {real}")
+        run_jhmdb(real, root)
     if "speed" not in args.skip:
         run_speed(prior)
 

@@ -64,3 +64,15 @@ def test_every_config_composes(primary, group, option, monkeypatch, tmp_path):
         snippets = p.pop("snippets")
         PriorConfig(**p)
         assert snippets["length"] >= 1
+
+
+@pytest.mark.parametrize("group,cls", [("tracker", "motionprior.tracker.TrackerConfig"),
+                                       ("reconstruct", "motionprior.reconstruct.ReconstructConfig")])
+def test_default_yaml_matches_the_dataclass_defaults(group, cls):
+    import importlib
+
+    module, name = cls.rsplit(".", 1)
+    config = getattr(importlib.import_module(module), name)
+    with initialize_config_dir(config_dir=str(CONFIGS / group), version_base="1.3"):
+        cfg = OmegaConf.to_container(compose(config_name="default"), resolve=True)
+    assert config(**cfg) == config(), f"configs/{group}/default.yaml drifted from the dataclass defaults"

@@ -9,8 +9,9 @@ support_maps: true          # weight pixels by their visibility under the depth 
 edge: 1.5                   # px: softness of the part outlines in the support maps
 motion_sigma: 12.0          # px: spread of the constant-velocity prediction
 motion_weight: 1.0
-feedback_weight: 1.0        # weight of the 3D prediction (needs a prior)
-feedback_sigma: 4.0         # px added to the 3D prediction's own std
+feedback_weight: 3.0        # weight of the 3D prediction (needs a prior)
+feedback_sigma: 2.0         # px added to the 3D prediction's own std
+feedback_robust: 3.0        # sigmas beyond which the 3D prediction's pull flattens (0 = quadratic)
 feedback_every: 1           # frames between 3D predictions
 feedback_history: 10        # recent frames the 3D prediction is conditioned on
 length_slack: 1.15          # a segment may grow to this times its first-frame length

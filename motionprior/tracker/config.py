@@ -25,6 +25,8 @@ class TrackerConfig:
         feedback_weight: weight of the 3D prediction (the snippet prior conditioned on the
             recent frames) in the objective; only with a prior (0: none).
         feedback_sigma: pixels added in quadrature to the 3D prediction's own std.
+        feedback_robust: the 3D prediction's penalty turns from quadratic to logarithmic
+            beyond about this many sigmas (0: quadratic everywhere).
         feedback_every: frames between 3D predictions.
         feedback_history: recent frames the 3D prediction is conditioned on.
         length_slack: a segment may grow to this times its initial length.
@@ -44,8 +46,9 @@ class TrackerConfig:
     edge: float = 1.5
     motion_sigma: float = 12.0
     motion_weight: float = 1.0
-    feedback_weight: float = 1.0
-    feedback_sigma: float = 4.0
+    feedback_weight: float = 3.0
+    feedback_sigma: float = 2.0
+    feedback_robust: float = 3.0
     feedback_every: int = 1
     feedback_history: int = 10
     length_slack: float = 1.15
@@ -66,6 +69,7 @@ class TrackerConfig:
             (self.motion_sigma > 0 and self.feedback_sigma > 0, "motion_sigma and feedback_sigma must be > 0"),
             (self.motion_weight >= 0 and self.feedback_weight >= 0, "motion_weight and feedback_weight must be >= 0"),
             (self.feedback_every >= 1, "feedback_every must be >= 1"),
+            (self.feedback_robust >= 0, "feedback_robust must be >= 0"),
             (self.feedback_history >= 2, "feedback_history must be >= 2"),
             (self.length_slack >= 1, "length_slack must be >= 1"),
             (self.confidence_residual > 0, "confidence_residual must be > 0"),

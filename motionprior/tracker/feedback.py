@@ -39,10 +39,12 @@ _A = [JOINT_INDEX[PART_JOINTS[p][0]] for p in PART_NAMES]
 _B = [JOINT_INDEX[PART_JOINTS[p][1]] for p in PART_NAMES]
 
 
-def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: float = 0.2) -> Forecast | None:
+def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: float = 0.2,
+             min_frames: int = 5) -> Forecast | None:
     """Predict the frame after ``points (n, J, 2)`` pixels with ``confidence (n, J)``.
 
-    Returns ``None`` when too little is known (fewer than 2 frames, or nothing confident).
+    Returns ``None`` when too little is known: fewer than ``min_frames`` frames (from two or
+    three frames the prediction is often worse than none), or too few confident points.
 
     Example:
         >>> import numpy as np                                               # doctest: +SKIP
@@ -52,7 +54,7 @@ def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: 
     """
     L = prior.layout.length
     n = min(len(points), L - 1)
-    if n < 2:
+    if n < max(2, min_frames):
         return None
     pts = np.full((n + 1, NUM_JOINTS, 2), np.nan)
     pts[:n] = points[-n:]

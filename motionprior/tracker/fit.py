@@ -32,11 +32,15 @@ class Prediction:
         points: ``(J, 2)`` pixels (NaN: no prediction for that point).
         sigma: ``(J,)`` pixels, the spread of each.
         weight: overall weight of the term.
+        robust: ``None`` for the quadratic penalty ``d^2 / (2 s^2)``; else the Cauchy penalty
+            ``c^2 log(1 + d^2 / (2 c^2 s^2))`` with ``c = robust``: quadratic within about
+            ``c`` sigmas, so a wrong prediction cannot drag a point far from its image evidence.
     """
 
     points: torch.Tensor
     sigma: torch.Tensor
     weight: float
+    robust: float | None = None
 
 
 @dataclass
@@ -100,7 +104,11 @@ def prior_energy(params, const: BodyConstants, init_params, predictions: list[Pr
         if pred.weight <= 0 or not ok.any():
             continue
         d = pts[ok] - pred.points[ok]
-        e = e + pred.weight * ((d * d).sum(-1) / (2 * pred.sigma[ok] ** 2)).sum()
+        q = (d * d).sum(-1) / (2 * pred.sigma[ok] ** 2)
+        if pred.robust is not None:
+            c2 = pred.robust ** 2
+            q = c2 * torch.log1p(q / c2)
+        e = e + pred.weight * q.sum()
     L = const.lengths
     is_len = L > 0
     ln = params[is_len]

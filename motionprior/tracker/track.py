@@ -125,7 +125,7 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
             fc = forecast(prior, hist, hc)
             if fc is not None:
                 preds.append(Prediction(fc.points.float(), torch.sqrt(fc.sigma.float() ** 2 + cfg.feedback_sigma ** 2),
-                                        cfg.feedback_weight))
+                                        cfg.feedback_weight, cfg.feedback_robust or None))
                 depth = fc.part_depth.float()
         if depth is None:
             depth = _best_order(pyr, bank, const, start, orders, order, cfg)
