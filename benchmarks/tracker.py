@@ -153,7 +153,7 @@ def run_speed(prior) -> None:
         print(f"| {size[1]}x{size[0]} | {h} | {full.num_frames / full.seconds:.1f} | {bare.num_frames / bare.seconds:.1f} |", flush=True)
 
 
-def cmu_prior(root: Path, components: int = 16) -> SnippetPrior | None:
+def cmu_prior(root: Path) -> SnippetPrior | None:
     """A prior of the CMU motion capture under ``root`` (None when it is absent)."""
     from motionprior.datasets import build_dataset
 
@@ -163,7 +163,7 @@ def cmu_prior(root: Path, components: int = 16) -> SnippetPrior | None:
     motions = build_dataset("folder", root=str(cmu), exclude=["daz/standard.bvh", "original/fairmotion/01_01.bvh"],
                             fps=30.0, progress=False)
     x = snippets_from_motions(motions, 11, 2, mirror=True)
-    return SnippetPrior(PriorConfig(num_components=components, rank=30)).fit(x)
+    return SnippetPrior(PriorConfig()).fit(x)
 
 
 def main() -> None:
@@ -175,9 +175,10 @@ def main() -> None:
     if args.prior:
         prior = SnippetPrior.load(args.prior)
     else:
-        motions = generate_dataset(num_subjects=10, motions_per_subject=6, num_frames=150, seed=0)
-        x = snippets_from_motions(motions, 11, 1, mirror=True)
-        prior = SnippetPrior(PriorConfig(num_components=16, rank=30), SnippetLayout()).fit(x)
+        # the default prior of `python train/fit_prior.py` (K = 32, rank 50) on the built-in motions
+        motions = generate_dataset(num_subjects=12, motions_per_subject=8, num_frames=150, seed=0)
+        x = snippets_from_motions(motions, 11, 2, mirror=True)
+        prior = SnippetPrior(PriorConfig(), SnippetLayout()).fit(x)
     print(f"prior: {prior}")
     if "synthetic" not in args.skip:
         run_synthetic(prior, args.frames)
