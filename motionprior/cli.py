@@ -247,9 +247,10 @@ def main(argv: list[str] | None = None) -> int:
         from .tracker.make_init import main as make_init
 
         return make_init(argv[1:])
-    if argv[:1] == ["fit-prior"] and any(a in ("-h", "--help") for a in argv[1:]):
-        argv = ["fit-prior", "--help"]  # Hydra's own help
-    args = build_parser().parse_args(argv)
+    if argv[:1] == ["fit-prior"]:  # Hydra parses the rest, --help included
+        args = argparse.Namespace(overrides=argv[1:], run=cmd_fit_prior)
+    else:
+        args = build_parser().parse_args(argv)
     try:
         args.run(args)
     except MotionPriorError as e:

@@ -96,6 +96,8 @@ def run_demo(out: str | os.PathLike = "out/demo", data: str = "synthetic", frame
         >>> round(r.p_mpjpe_mm)                                          # doctest: +SKIP
         60
     """
+    if data not in ("synthetic", "cmu"):
+        raise MotionPriorError(f"demo data must be 'synthetic' or 'cmu'; got {data!r}")
     t0 = time.perf_counter()
     say = print if progress else (lambda *a, **k: None)
     out = Path(out)

@@ -102,11 +102,15 @@ def test_cli_reconstruct_end_to_end_and_bad_input(prior, clip, tmp_path, capsys)
 
 
 def test_cli_help_for_every_command(capsys):
-    for cmd in ("reconstruct", "demo", "track"):
+    for cmd in ("reconstruct", "demo", "track", "detect", "make-init"):
         with pytest.raises(SystemExit) as e:
             cli([cmd, "--help"])
         assert e.value.code == 0
-        assert "usage" in capsys.readouterr().out
+        assert "usage" in capsys.readouterr().out.lower()
+    with pytest.raises(SystemExit) as e:   # Hydra's help for train/fit_prior.py
+        cli(["fit-prior", "--help"])
+    assert e.value.code in (0, None)
+    assert "fit_prior" in capsys.readouterr().out
 
 
 def test_demo_runs_and_writes_every_output(tmp_path):
