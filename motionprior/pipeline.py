@@ -66,6 +66,16 @@ def reprojection(res: Reconstruction, points: np.ndarray) -> np.ndarray:
     return np.linalg.norm(points - proj - off[:, None], axis=-1)
 
 
+def track_sigma(points: np.ndarray, share: float = 0.01, floor: float = 2.0) -> float:
+    """The inlier noise (pixels) for lifting a track: ``share`` of the body's median image
+    height, at least ``floor``. A tracker's errors grow with the body's size in pixels, so the
+    2 px that suit a 200 px body are too tight for a person filmed at 720p."""
+    ok = np.isfinite(points).all(-1)
+    v = np.where(ok, points[..., 1], np.nan)
+    height = np.nanmedian(np.nanmax(v, 1) - np.nanmin(v, 1)) if ok.any() else 0.0
+    return float(max(floor, share * height))
+
+
 def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None = None,
                       solver: ReconstructConfig | dict | None = None, feedback: bool = True,
                       min_confidence: float = 0.05, progress: bool = False) -> VideoReconstruction:
@@ -77,7 +87,8 @@ def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None =
             pixels (NaN = unknown).
         prior: the :class:`~motionprior.SnippetPrior`.
         tracker, solver: options of :func:`~motionprior.track` and
-            :func:`~motionprior.reconstruct` (a config or a dict of fields).
+            :func:`~motionprior.reconstruct` (a config or a dict of fields). Unless ``solver``
+            is a config or sets ``sigma``, the inlier noise is :func:`track_sigma` of the track.
         feedback: feed the prior's 3D prediction back into the tracker.
         min_confidence: 2D points below this confidence count as missing in the lift.
         progress: print progress.
@@ -92,10 +103,15 @@ def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None =
         (120, 20, 3)
     """
     tcfg = tracker if isinstance(tracker, TrackerConfig) else TrackerConfig.from_options(None, **(tracker or {}))
-    rcfg = solver if isinstance(solver, ReconstructConfig) else ReconstructConfig(**(solver or {}))
     t0 = time.perf_counter()
     tr = track(video, init, prior=prior if feedback else None, config=tcfg, progress=progress)
     t1 = time.perf_counter()
+    if isinstance(solver, ReconstructConfig):
+        rcfg = solver
+    else:
+        opts = dict(solver or {})
+        opts.setdefault("sigma", track_sigma(tr.points))
+        rcfg = ReconstructConfig(**opts)
     conf = np.where(tr.confidence >= min_confidence, tr.confidence, 0.0)
     if (conf > 0).sum() == 0:
         conf = np.maximum(tr.confidence, 1e-3)  # every point unsure: still lift what was tracked

@@ -121,3 +121,14 @@ def test_demo_runs_and_writes_every_output(tmp_path):
         assert r.outputs[name].stat().st_size > 0, name
     assert r.error2d_px < 5.0
     assert 0 < r.p_mpjpe_mm < 150
+
+
+def test_track_sigma_scales_with_the_body_in_pixels():
+    from motionprior.pipeline import track_sigma
+
+    pose = np.zeros((5, 20, 2))
+    pose[..., 1] = np.linspace(0, 600, 20)          # a 600 px tall body
+    assert track_sigma(pose) == pytest.approx(6.0)
+    assert track_sigma(pose / 10) == 2.0             # never below the floor
+    pose[0] = np.nan
+    assert track_sigma(pose) == pytest.approx(6.0)
