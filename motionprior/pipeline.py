@@ -71,8 +71,11 @@ def track_sigma(points: np.ndarray, share: float = 0.01, floor: float = 2.0) -> 
     height, at least ``floor``. A tracker's errors grow with the body's size in pixels, so the
     2 px that suit a 200 px body are too tight for a person filmed at 720p."""
     ok = np.isfinite(points).all(-1)
-    v = np.where(ok, points[..., 1], np.nan)
-    height = np.nanmedian(np.nanmax(v, 1) - np.nanmin(v, 1)) if ok.any() else 0.0
+    rows = ok.any(1)                                     # frames with any tracked point
+    if not rows.any():
+        return float(floor)
+    v = np.where(ok, points[..., 1], np.nan)[rows]
+    height = np.median(np.nanmax(v, 1) - np.nanmin(v, 1))
     return float(max(floor, share * height))
 
 
