@@ -7,7 +7,9 @@ Shapes: ``C`` colour channels, ``(h, w)`` template pixels (``w`` along the part,
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from kornia.geometry.transform import invert_affine_transform, warp_affine
+from kornia.geometry import create_meshgrid
 
 
 def level_affines(affines: torch.Tensor, level: int) -> torch.Tensor:
@@ -40,6 +42,20 @@ def sample_parts(image: torch.Tensor, affines: torch.Tensor, size: tuple[int, in
         tensor([[ 6.,  7.],
                 [11., 12.]])
     """
+    Q = affines.shape[0]
+    H, W = image.shape[-2:]
+    # the template-to-image map gives the sampling grid directly (kornia's warp_affine, which
+    # takes the inverse map and inverts it again, gives the same; see the tests)
+    pix = create_meshgrid(size[0], size[1], normalized_coordinates=False, device=affines.device, dtype=affines.dtype)[0]
+    xy = torch.einsum("qij,hwj->qhwi", affines[..., :2], pix) + affines[:, None, None, :, 2]
+    scale = torch.tensor([2.0 / max(W - 1, 1), 2.0 / max(H - 1, 1)], dtype=xy.dtype, device=xy.device)
+    grid = xy * scale - 1.0                                              # align_corners=True
+    src = image[None].expand(Q, *image.shape)
+    return F.grid_sample(src, grid, mode="bilinear", padding_mode="zeros", align_corners=True)
+
+
+def sample_parts_kornia(image: torch.Tensor, affines: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+    """:func:`sample_parts` through kornia's ``warp_affine`` (the reference the tests compare with)."""
     Q = affines.shape[0]
     M = invert_affine_transform(affines)  # kornia maps image -> template
     src = image[None].expand(Q, *image.shape)

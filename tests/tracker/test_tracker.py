@@ -148,3 +148,15 @@ def test_bad_input_gets_clear_errors(tmp_path):
         track(frames, p0, levels_=2)
     with pytest.raises(MotionPriorError, match="levels"):
         TrackerConfig(levels=0)
+
+
+def test_sample_parts_equals_kornia_warp_affine():
+    from motionprior.tracker.appearance import sample_parts_kornia
+
+    g = torch.Generator().manual_seed(0)
+    img = torch.rand(3, 60, 80, generator=g, dtype=torch.float64)
+    A = torch.tensor([[[1.3, 0.4, 10.0], [-0.3, 0.9, 20.0]], [[1.0, 0.0, 70.0], [0.0, 1.0, 50.0]]], dtype=torch.float64)
+    ours, ref = sample_parts(img, A, (10, 20)), sample_parts_kornia(img, A, (10, 20))
+    assert ours.shape == (2, 3, 10, 20)
+    assert torch.allclose(ours, ref, atol=1e-9)
+    assert (ours[1] == 0).any()        # part of the second patch leaves the image: zero padding
