@@ -155,13 +155,11 @@ def run_speed(prior) -> None:
 
 def cmu_prior(root: Path) -> SnippetPrior | None:
     """A prior of the CMU motion capture under ``root`` (None when it is absent)."""
-    from motionprior.datasets import build_dataset
+    from motionprior.datasets import load_cmu
 
-    cmu = root / "mocap" / "cmu"
-    if not cmu.exists():
+    if not (root / "mocap" / "cmu").is_dir():
         return None
-    motions = build_dataset("folder", root=str(cmu), exclude=["daz/standard.bvh", "original/fairmotion/01_01.bvh"],
-                            fps=30.0, progress=False)
+    motions = load_cmu(root)
     x = snippets_from_motions(motions, 11, 2, mirror=True)
     return SnippetPrior(PriorConfig()).fit(x)
 

@@ -35,7 +35,7 @@ def _exists(path: str, what: str) -> Path:
 
 def cmd_reconstruct(args) -> None:
     from .io.video import read_video
-    from .outputs import check_writable, write_outputs
+    from .outputs import check_writable, render_views, write_outputs
     from .pipeline import reconstruct_video
     from .prior import SnippetPrior
     from .tracker.init import read_init
@@ -49,9 +49,10 @@ def cmd_reconstruct(args) -> None:
     res = reconstruct_video(frames, init, prior, tracker=_options(args.tracker, "--tracker"),
                             solver=_options(args.solver, "--solver"), feedback=not args.no_feedback,
                             progress=not args.quiet)
-    paths = write_outputs(out, res, frames, fps)
+    views = render_views(res, frames)
+    paths = write_outputs(out, res, frames, fps, rendered=views)
     if args.tensorboard:
-        _log(args.tensorboard, res, frames)
+        _log(args.tensorboard, res, views)
         paths["tensorboard"] = Path(args.tensorboard)
     print(f"tracked {res.track.num_frames} frames in {res.seconds[0]:.1f} s, reconstructed in {res.seconds[1]:.1f} s; "
           f"mean 2D confidence {res.diagnostics.confidence.mean():.2f}, reprojection "
@@ -60,13 +61,11 @@ def cmd_reconstruct(args) -> None:
         print(f"  {name:<12} {p}")
 
 
-def _log(log_dir: str, res, frames) -> None:
-    """Scalars per frame and per snippet, the chosen components, overlay and 3D pose images."""
+def _log(log_dir: str, res, views: dict) -> None:
+    """Scalars per frame and per snippet, the chosen components, overlay and 3D pose images
+    (``views``: :func:`~motionprior.outputs.render_views`)."""
     import numpy as np
     from torch.utils.tensorboard import SummaryWriter
-
-    from .viz.overlay import draw_track
-    from .viz.skeleton3d import turntable_video
 
     rec, d = res.reconstruction, res.diagnostics
     writer = SummaryWriter(log_dir=log_dir)
@@ -80,8 +79,7 @@ def _log(log_dir: str, res, frames) -> None:
             writer.add_scalar("snippet/log_posterior", obj, n)
             writer.add_scalar("snippet/component", comp, n)
         writer.add_histogram("snippet/components", rec.component, 0)
-        over = draw_track(frames, res.track)
-        turn = turntable_video(frames[res.frames], res.joints3d)
+        over, turn = views["overlay"], views["turntable"]
         for i in np.linspace(0, len(over) - 1, min(4, len(over))).astype(int):
             writer.add_image("images/overlay", over[i], int(res.frames[i]), dataformats="HWC")
             writer.add_image("images/pose3d", turn[i], int(res.frames[i]), dataformats="HWC")
@@ -107,7 +105,7 @@ def cmd_track(args) -> None:
     from .io.video import read_video
     from .outputs import check_writable
     from .prior import SnippetPrior
-    from .synth.video import write_video
+    from .io.video import write_video
     from .tracker import track
     from .viz.overlay import draw_track
 
@@ -182,6 +180,13 @@ def cmd_fit_prior(args) -> None:
         sys.argv = argv
 
 
+def _video_options(p, tracker_help: str = "tracker options (TrackerConfig)") -> None:
+    """The options of every command that reads a video."""
+    p.add_argument("--max-frames", type=int, default=None, help="stop after this many frames")
+    p.add_argument("--tracker", nargs="*", default=[], metavar="KEY=VALUE", help=tracker_help)
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="motionprior", description="Bayesian 3D human motion from single-camera video.")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -193,13 +198,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--init", required=True, help='init JSON: {"frame": 0, "points": {"pelvis": [u, v], ...}}')
     r.add_argument("--prior", required=True, help="a SnippetPrior checkpoint (motionprior fit-prior)")
     r.add_argument("--out", required=True, help="output folder")
-    r.add_argument("--max-frames", type=int, default=None, help="stop after this many frames")
+    _video_options(r)
     r.add_argument("--no-feedback", action="store_true", help="track without the prior's 3D feedback")
-    r.add_argument("--tracker", nargs="*", default=[], metavar="KEY=VALUE", help="tracker options (TrackerConfig)")
     r.add_argument("--solver", nargs="*", default=[], metavar="KEY=VALUE", help="reconstruction options (ReconstructConfig)")
     r.add_argument("--tensorboard", default=None, metavar="DIR",
                    help="also log per-frame and per-snippet scalars, components and images to DIR")
-    r.add_argument("--quiet", action="store_true")
     r.set_defaults(run=cmd_reconstruct)
     d = sub.add_parser("demo", help="the whole system on a held-out motion (built-in data; data=cmu for CMU)",
                        description="Generate motions, fit a prior, render a held-out motion, track it from its "
@@ -218,9 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--init", required=True)
     t.add_argument("--prior", default=None, help="a SnippetPrior checkpoint: turns on the 3D feedback")
     t.add_argument("--out", required=True)
-    t.add_argument("--max-frames", type=int, default=None)
-    t.add_argument("--tracker", nargs="*", default=[], metavar="KEY=VALUE")
-    t.add_argument("--quiet", action="store_true")
+    _video_options(t)
     t.set_defaults(run=cmd_track)
     e = sub.add_parser("detect", help="MediaPipe 2D detection (motionprior[detect]): init.json, detections, optional lift",
                        description="Detect the 20 body points in every frame with MediaPipe Pose; write "

@@ -91,3 +91,19 @@ def build_dataset(kind: str, **options) -> list[Motion]:
     if kind == "folder":
         return load_folder(**options)
     raise MotionPriorError(f"unknown data kind {kind!r}; expected 'synthetic' or 'folder'")
+
+
+#: Files of the shared CMU folder that are not takes: a 3-frame reference skeleton, and a BVH
+#: copy of the ASF/AMC take 01_01 (as in ``configs/data/cmu.yaml``).
+CMU_EXCLUDE: tuple[str, ...] = ("daz/standard.bvh", "original/fairmotion/01_01.bvh")
+#: Whole subjects held out of CMU training (subject 7's walks, subject 131).
+CMU_VAL_SUBJECTS: tuple[str, ...] = ("7", "131")
+
+
+def load_cmu(data_root: str | os.PathLike, fps: float = DEFAULT_FPS) -> list[Motion]:
+    """The CMU motion capture under ``data_root/mocap/cmu`` (all three BVH rigs and ASF/AMC),
+    as ``configs/data/cmu.yaml`` reads it."""
+    root = Path(data_root) / "mocap" / "cmu"
+    if not root.is_dir():
+        raise MotionPriorError(f"no CMU motion capture at {root}; set MOTIONPRIOR_DATA to the shared data folder")
+    return load_folder(root, exclude=list(CMU_EXCLUDE), fps=fps, progress=False)

@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from .camera import to_camera
-from .datasets import build_dataset, split_by_subject
+from .datasets import CMU_VAL_SUBJECTS, load_cmu, split_by_subject
 from .errors import MotionPriorError
 from .metrics import mpjpe, p_mpjpe
 from .motion import Motion
@@ -25,7 +25,8 @@ from .pipeline import VideoReconstruction, reconstruct_video
 from .prior import PriorConfig, SnippetPrior
 from .snippets import snippets_from_motions
 from .synth import generate_dataset, generate_motion
-from .synth.video import render_video, write_video
+from .io.video import write_video
+from .synth.video import render_video
 from .tracker.init import write_init
 
 
@@ -61,16 +62,12 @@ def _motions(data: str, fps: float) -> tuple[list[Motion], Motion]:
         train = generate_dataset(num_subjects=10, motions_per_subject=6, num_frames=150, seed=0)
         test = generate_motion("walk", num_frames=150, rng=np.random.default_rng(2024))
         return train, test
-    if data == "cmu":
-        root = os.environ.get("MOTIONPRIOR_DATA")
-        if not root:
-            raise MotionPriorError("demo data=cmu reads $MOTIONPRIOR_DATA/mocap/cmu; set MOTIONPRIOR_DATA (e.g. ../shared)")
-        motions = build_dataset("folder", root=str(Path(root) / "mocap" / "cmu"),
-                                exclude=["daz/standard.bvh", "original/fairmotion/01_01.bvh"], fps=fps, progress=False)
-        split = split_by_subject(motions, ["7", "131"], 0.0)
-        held = sorted(split.val, key=lambda m: m.name)
-        return split.train, held[0]
-    raise MotionPriorError(f"demo data must be 'synthetic' or 'cmu'; got {data!r}")
+    root = os.environ.get("MOTIONPRIOR_DATA")  # data == "cmu", checked by run_demo
+    if not root:
+        raise MotionPriorError("demo data=cmu reads $MOTIONPRIOR_DATA/mocap/cmu; set MOTIONPRIOR_DATA (e.g. ../shared)")
+    split = split_by_subject(load_cmu(root, fps), CMU_VAL_SUBJECTS, 0.0)
+    held = sorted(split.val, key=lambda m: m.name)
+    return split.train, held[0]
 
 
 def camera_yaw(motion: Motion, across_deg: float) -> float:

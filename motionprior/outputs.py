@@ -30,13 +30,16 @@ from .atomic import atomic_write
 from .errors import MotionPriorError
 from .skeleton import JOINT_NAMES
 
-#: Camera frame (x right, y down, z away) <-> world frame (Y up) at yaw 0: ``diag(1, -1, -1)``.
-_FLIP = np.array([1.0, -1.0, -1.0])
-
-
 def camera_to_world(joints: np.ndarray) -> np.ndarray:
-    """``(T, J, 3)`` camera-frame metres -> world metres (Y up, the camera looking along -Z)."""
-    return joints * _FLIP
+    """``(T, J, 3)`` camera-frame metres -> world metres (Y up, the camera looking along -Z):
+    the inverse of :func:`~motionprior.camera.world_to_camera` at yaw 0."""
+    import torch
+
+    from .camera import world_to_camera
+
+    R = world_to_camera(torch.zeros((), dtype=torch.float64)).numpy()
+    return np.asarray(joints, dtype=np.float64) @ R   # rows: x_world = R^T x_cam
+
 
 
 def check_writable(out: str | Path) -> Path:
@@ -52,7 +55,17 @@ def check_writable(out: str | Path) -> Path:
     return out
 
 
-def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views: bool = True) -> dict[str, Path]:
+def render_views(result, frames: np.ndarray) -> dict[str, np.ndarray]:
+    """The overlay and turntable videos of a video reconstruction, ``(T, H, W', 3)`` uint8 each."""
+    from .viz.overlay import draw_track
+    from .viz.skeleton3d import turntable_video
+
+    return {"overlay": draw_track(frames, result.track),
+            "turntable": turntable_video(frames[result.frames], np.asarray(result.joints3d, dtype=np.float64))}
+
+
+def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views: bool = True,
+                  rendered: dict[str, np.ndarray] | None = None) -> dict[str, Path]:
     """Write every output of a :class:`~motionprior.pipeline.VideoReconstruction`.
 
     Args:
@@ -61,13 +74,13 @@ def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views
         frames: ``(T_video, H, W, 3)`` uint8 RGB frames of the video.
         fps: frame rate of the videos written.
         views: also write the overlay and turntable videos and the summary plot.
+        rendered: :func:`render_views` of ``result``, when the caller made them already.
 
     Returns:
         ``{name: path}`` of the files written.
     """
     from .io.bvh_export import rigid_joints, write_bvh
-    from .viz.overlay import draw_track
-    from .viz.skeleton3d import save_figure, summary_figure, turntable_video
+    from .viz.skeleton3d import save_figure, summary_figure
 
     out = check_writable(out)
     tr, res = result.track, result.reconstruction
@@ -86,11 +99,8 @@ def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views
            "fps": fps, "frames": [{"frame": int(f), "joints3d": np.round(j, 5).tolist(),
                                    "std": np.round(s, 5).tolist()}
                                   for f, j, s in zip(result.frames, rigid, np.asarray(result.joint_std))]}
-    video = frames[result.frames]
-    rendered = {}
     if views:
-        rendered["overlay"] = draw_track(frames, tr)
-        rendered["turntable"] = turntable_video(video, raw)
+        rendered = rendered or render_views(result, frames)
         fig = summary_figure(raw, np.asarray(result.joint_std), tr.points, tr.confidence, fps)
     paths = {"track_npz": tr.save(out / "track.npz"), "track_json": tr.save(out / "track.json"),
              "motion_npz": atomic_write(out / "motion3d.npz", lambda t: np.savez_compressed(t, **arrays), suffix=".npz"),
@@ -98,7 +108,7 @@ def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views
     write_bvh(out / "motion.bvh", camera_to_world(rigid), fps)
     paths["bvh"] = out / "motion.bvh"
     if views:
-        from .synth.video import write_video
+        from .io.video import write_video
 
         paths["overlay"] = write_video(out / "overlay.mp4", rendered["overlay"], fps)
         paths["turntable"] = write_video(out / "turntable.mp4", rendered["turntable"], fps)

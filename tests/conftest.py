@@ -18,3 +18,16 @@ def data_root() -> Path:
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
     return data_root()
+
+
+#: The JHMDB clip in $MOTIONPRIOR_DATA/video/jhmdb_goalkeeping (its file stem).
+JHMDB_CLIP = "Goal_Keeping_Tips_catch_f_cm_np1_fr_med_2"
+
+
+@pytest.fixture(scope="session")
+def jhmdb_clip(shared_data) -> Path:
+    """The JHMDB goalkeeping folder (video, frames, annotations, pseudo-labels), or skip."""
+    folder = shared_data / "video" / "jhmdb_goalkeeping"
+    if not folder.is_dir():
+        pytest.skip(f"{folder} is missing (MOTIONPRIOR_DATA has no video/jhmdb_goalkeeping)")
+    return folder

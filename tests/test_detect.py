@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from motionprior.errors import MotionPriorError
+from tests.conftest import JHMDB_CLIP
 
 
 def test_missing_mediapipe_gives_a_clear_error(monkeypatch):
@@ -26,15 +27,15 @@ def test_missing_mediapipe_gives_a_clear_error(monkeypatch):
         det.detect_video(np.zeros((1, 32, 32, 3), np.uint8))
 
 
-def test_detector_matches_the_shipped_pseudo_labels_and_writes_an_init(shared_data, tmp_path):
+def test_detector_matches_the_shipped_pseudo_labels_and_writes_an_init(jhmdb_clip, tmp_path):
     pytest.importorskip("mediapipe", reason="mediapipe is not installed (pip install 'motionprior[detect]')")
     from motionprior.cli import main as cli
     from motionprior.detect import detect_video
     from motionprior.io.keypoints2d import load_mediapipe_json
 
-    clip = shared_data / "video" / "jhmdb_goalkeeping"
+    clip = jhmdb_clip
     kp = detect_video(clip / "frames")
-    ref = load_mediapipe_json(clip / "pseudo_labels" / "Goal_Keeping_Tips_catch_f_cm_np1_fr_med_2.mediapipe_pose_full.json")
+    ref = load_mediapipe_json(clip / "pseudo_labels" / f"{JHMDB_CLIP}.mediapipe_pose_full.json")
     assert kp.points.shape == ref.points.shape == (40, 20, 2)
     d = np.linalg.norm(kp.points - ref.points, axis=-1)
     assert np.nanmedian(d) < 3.0, np.nanmedian(d)

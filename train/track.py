@@ -15,9 +15,9 @@ from omegaconf import DictConfig, OmegaConf
 
 from motionprior import SnippetPrior
 from motionprior.errors import MotionPriorError
-from motionprior.io.video import read_video
+from motionprior.io.video import read_video, write_video
 from motionprior.synth import generate_motion
-from motionprior.synth.video import render_video, write_video
+from motionprior.synth.video import render_video
 from motionprior.tracker import TrackerConfig, track
 from motionprior.viz.overlay import draw_track
 

@@ -1,12 +1,14 @@
-"""Reading video into RGB frames (OpenCV), with clear errors."""
+"""Reading and writing video as RGB frames (OpenCV), with clear errors."""
 
 from __future__ import annotations
 
 import os
+from numbers import Real
 from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_write
 from ..errors import MotionPriorError
 
 
@@ -71,3 +73,43 @@ def as_frames(video) -> tuple[np.ndarray, float | None]:
     if arr.dtype != np.uint8:
         raise MotionPriorError(f"video frames must be uint8 RGB; got dtype {arr.dtype}")
     return arr, None
+
+
+def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float) -> Path:
+    """Write ``frames (T, H, W, 3)`` uint8 RGB as an mp4 (``mp4v``) at ``fps``, atomically.
+
+    Example:
+        >>> import numpy as np, tempfile, os
+        >>> out = write_video(os.path.join(tempfile.mkdtemp(), "clip.mp4"),
+        ...                   np.zeros((3, 32, 48, 3), np.uint8), fps=30)
+        >>> out.name
+        'clip.mp4'
+    """
+    import cv2
+
+    frames = np.asarray(frames)
+    if frames.ndim != 4 or frames.shape[-1] != 3 or frames.shape[0] < 1 or frames.dtype != np.uint8:
+        raise MotionPriorError(
+            f"frames must be a (T, H, W, 3) uint8 RGB array with T >= 1; got shape "
+            f"{tuple(frames.shape)}, dtype {frames.dtype}")
+    if isinstance(fps, bool) or not isinstance(fps, (Real, np.floating, np.integer)) or not np.isfinite(float(fps)):
+        raise MotionPriorError(f"fps must be a finite number; got {fps!r}")
+    fps = float(fps)
+    if fps <= 0:
+        raise MotionPriorError(f"fps must be positive; got {fps}")
+    path = Path(path)
+    if path.suffix.lower() != ".mp4":
+        raise MotionPriorError(f"write_video writes .mp4 files; got {path}")
+    h, w = frames.shape[1:3]
+
+    def write(tmp: str) -> None:
+        writer = cv2.VideoWriter(tmp, cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
+        if not writer.isOpened():
+            raise MotionPriorError(f"OpenCV could not open an mp4v video writer for {path}")
+        try:
+            for frame in frames:
+                writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+        finally:
+            writer.release()
+
+    return atomic_write(path, write, suffix=".mp4")

@@ -23,18 +23,16 @@ Example:
 from __future__ import annotations
 
 import colorsys
-import os
 from dataclasses import dataclass
 from numbers import Integral, Real
-from pathlib import Path
 
 import cv2
 import numpy as np
 import torch
 
-from ..atomic import atomic_write
 from ..body_parts import NUM_PARTS, PART_INDEX, PART_JOINTS, PART_NAMES
 from ..camera import project, to_camera
+from ..io.video import write_video  # noqa: F401  (re-exported: synth videos are written with it)
 from ..errors import MotionPriorError
 from ..motion import Motion
 from ..skeleton import JOINT_INDEX, JOINT_NAMES, NUM_JOINTS
@@ -480,39 +478,3 @@ def render_video(motion: Motion, *, theta: float = 0.0, scale: float | None = No
         background=np.clip(np.rint(background), 0, 255).astype(np.uint8),
         theta=theta, scale=float(scale), offset=offset, pitch=pitch, roll=roll, fps=motion.fps,
     )
-
-
-def write_video(path: str | os.PathLike, frames: np.ndarray, fps: float) -> Path:
-    """Write ``frames (T, H, W, 3)`` uint8 RGB as an mp4 (``mp4v``) at ``fps``, atomically.
-
-    Example:
-        >>> import numpy as np, tempfile, os
-        >>> out = write_video(os.path.join(tempfile.mkdtemp(), "clip.mp4"),
-        ...                   np.zeros((3, 32, 48, 3), np.uint8), fps=30)
-        >>> out.name
-        'clip.mp4'
-    """
-    frames = np.asarray(frames)
-    if frames.ndim != 4 or frames.shape[-1] != 3 or frames.shape[0] < 1 or frames.dtype != np.uint8:
-        raise MotionPriorError(
-            f"frames must be a (T, H, W, 3) uint8 RGB array with T >= 1; got shape "
-            f"{tuple(frames.shape)}, dtype {frames.dtype}")
-    fps = _real("fps", fps)
-    if fps <= 0:
-        raise MotionPriorError(f"fps must be positive; got {fps}")
-    path = Path(path)
-    if path.suffix.lower() != ".mp4":
-        raise MotionPriorError(f"write_video writes .mp4 files; got {path}")
-    h, w = frames.shape[1:3]
-
-    def write(tmp: str) -> None:
-        writer = cv2.VideoWriter(tmp, cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
-        if not writer.isOpened():
-            raise MotionPriorError(f"OpenCV could not open an mp4v video writer for {path}")
-        try:
-            for frame in frames:
-                writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
-        finally:
-            writer.release()
-
-    return atomic_write(path, write, suffix=".mp4")

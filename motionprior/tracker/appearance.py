@@ -46,8 +46,7 @@ def sample_parts(image: torch.Tensor, affines: torch.Tensor, size: tuple[int, in
     H, W = image.shape[-2:]
     # the template-to-image map gives the sampling grid directly (kornia's warp_affine, which
     # takes the inverse map and inverts it again, gives the same; see the tests)
-    pix = create_meshgrid(size[0], size[1], normalized_coordinates=False, device=affines.device, dtype=affines.dtype)[0]
-    xy = torch.einsum("qij,hwj->qhwi", affines[..., :2], pix) + affines[:, None, None, :, 2]
+    xy = torch.einsum("qij,hwj->qhwi", affines, template_grid(size, affines.dtype, affines.device))
     scale = torch.tensor([2.0 / max(W - 1, 1), 2.0 / max(H - 1, 1)], dtype=xy.dtype, device=xy.device)
     grid = xy * scale - 1.0                                              # align_corners=True
     src = image[None].expand(Q, *image.shape)
@@ -70,11 +69,10 @@ def inside_image(affines: torch.Tensor, size: tuple[int, int], image_hw: tuple[i
     return ((xy[..., 0] >= 0) & (xy[..., 0] <= W - 1) & (xy[..., 1] >= 0) & (xy[..., 1] <= H - 1)).to(affines.dtype)
 
 
-def template_grid(size: tuple[int, int], dtype=torch.float32) -> torch.Tensor:
+def template_grid(size: tuple[int, int], dtype=torch.float32, device=None) -> torch.Tensor:
     """Homogeneous template pixel coordinates ``(h, w, 3)``: ``(column, row, 1)``."""
-    h, w = size
-    r, c = torch.meshgrid(torch.arange(h, dtype=dtype), torch.arange(w, dtype=dtype), indexing="ij")
-    return torch.stack([c, r, torch.ones_like(c)], -1)
+    pix = create_meshgrid(size[0], size[1], normalized_coordinates=False, device=device, dtype=dtype)[0]
+    return torch.cat([pix, torch.ones_like(pix[..., :1])], -1)
 
 
 class TemplateBank:

@@ -92,8 +92,9 @@ class BodyConstants:
 #: torso, head, then the limbs in :data:`LIMB_SEGMENTS` order.
 ANGLES = [2, 4] + [10 + 2 * k for k in range(len(LIMB_SEGMENTS))]
 LENGTHS = [a + 1 for a in ANGLES]
-_PART_A = [JOINT_INDEX[PART_JOINTS[p][0]] for p in PART_NAMES]
-_PART_B = [JOINT_INDEX[PART_JOINTS[p][1]] for p in PART_NAMES]
+#: Start and end joint of every part (the segment it spans), in PART_NAMES order.
+PART_START = [JOINT_INDEX[PART_JOINTS[p][0]] for p in PART_NAMES]
+PART_END = [JOINT_INDEX[PART_JOINTS[p][1]] for p in PART_NAMES]
 _EXTENSION = [END_EXTENSION.get(p.split("_", 1)[-1], 0.0) for p in PART_NAMES]
 
 
@@ -138,22 +139,24 @@ def body_points(params: torch.Tensor, const: BodyConstants) -> torch.Tensor:
     return params[..., None, 0:2] + const.chain.to(params) @ V
 
 
-def part_segments(params: torch.Tensor, const: BodyConstants):
-    """Every patch as a segment with a width.
+def part_segments(params: torch.Tensor, const: BodyConstants, points: torch.Tensor | None = None):
+    """Every patch as a segment with a width (``points``: :func:`body_points` of ``params``,
+    when the caller has them already).
 
     Returns:
         ``(start (..., Q, 2), end (..., Q, 2), width (..., Q))`` pixels: the patch is the
         rectangle of that width centred on the segment from ``start`` to ``end``.
     """
-    pts = body_points(params, const)
-    a, b = pts[..., _PART_A, :], pts[..., _PART_B, :]
+    pts = body_points(params, const) if points is None else points
+    a, b = pts[..., PART_START, :], pts[..., PART_END, :]
     ext = params.new_tensor(_EXTENSION)
     b = b + ext[:, None] * (b - a)
     w = const.widths.to(params).expand(*params.shape[:-1], NUM_PARTS)
     return a, b, w
 
 
-def part_affines(params: torch.Tensor, const: BodyConstants, size: tuple[int, int]) -> torch.Tensor:
+def part_affines(params: torch.Tensor, const: BodyConstants, size: tuple[int, int],
+                 points: torch.Tensor | None = None) -> torch.Tensor:
     """Maps from template pixels to image pixels: ``(..., Q, 2, 3)``.
 
     A part's template is ``size = (h, w)`` pixels: column ``i`` runs along the segment (0 at
@@ -161,7 +164,7 @@ def part_affines(params: torch.Tensor, const: BodyConstants, size: tuple[int, in
     start to end... ``h - 1`` on the other).
     """
     h, w = size
-    a, b, width = part_segments(params, const)
+    a, b, width = part_segments(params, const, points)
     along = (b - a) / max(w - 1, 1)
     d = b - a
     n = torch.stack([-d[..., 1], d[..., 0]], -1) / d.norm(dim=-1, keepdim=True).clamp_min(1e-6)

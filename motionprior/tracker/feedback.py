@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from ..body_parts import PART_JOINTS, PART_NAMES
 from ..reconstruct import reconstruct
-from ..skeleton import JOINT_INDEX, NUM_JOINTS
+from ..skeleton import NUM_JOINTS
+from .body import PART_END, PART_START
 
 _FAST = dict(ground_contact=False, num_yaw_starts=8, keep_hypotheses=2, em_iters=3, exact_iters=0,
              top_components=4)
@@ -33,10 +33,6 @@ class Forecast:
     points: torch.Tensor
     sigma: torch.Tensor
     part_depth: torch.Tensor
-
-
-_A = [JOINT_INDEX[PART_JOINTS[p][0]] for p in PART_NAMES]
-_B = [JOINT_INDEX[PART_JOINTS[p][1]] for p in PART_NAMES]
 
 
 def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: float = 0.2,
@@ -65,5 +61,5 @@ def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: 
     res = reconstruct(pts, prior, confidence=conf, **_FAST)
     s = float(res.scale[-1])
     nxt = res.joints3d[n].double()
-    depth = 0.5 * (nxt[_A, 2] + nxt[_B, 2])
+    depth = 0.5 * (nxt[PART_START, 2] + nxt[PART_END, 2])
     return Forecast(s * nxt[:, :2], s * res.joint_std[n].double(), depth)

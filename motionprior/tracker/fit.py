@@ -74,13 +74,15 @@ def visibility(params, const: BodyConstants, image_hw, depth, cfg: TrackerConfig
 
 
 def image_energy(params, const: BodyConstants, image, template, known, depth, cfg: TrackerConfig,
-                 level: int, with_details: bool = False, vis: torch.Tensor | None = None):
+                 level: int, with_details: bool = False, vis: torch.Tensor | None = None,
+                 points: torch.Tensor | None = None):
     """The image term of one level (see the module docstring) and, optionally, its parts.
 
-    ``vis`` (``(Q, h, w)``, from :func:`visibility`) is computed at ``params`` when not given.
+    ``vis`` (``(Q, h, w)``, from :func:`visibility`) is computed at ``params`` when not given;
+    ``points`` are the parameters' body points, when the caller has them.
     """
     size = cfg.template_size
-    A = level_affines(part_affines(params, const, size), level)
+    A = level_affines(part_affines(params, const, size, points), level)
     app = sample_parts(image, A, size)                                     # (Q, C, h, w)
     if vis is None:
         vis = visibility(params, const, image.shape[-2:], depth, cfg, level)
@@ -95,9 +97,10 @@ def image_energy(params, const: BodyConstants, image, template, known, depth, cf
     return e, app, vis, (w * rho).sum((1, 2)) / seen, vis.mean((1, 2))
 
 
-def prior_energy(params, const: BodyConstants, init_params, predictions: list[Prediction], cfg: TrackerConfig):
+def prior_energy(params, const: BodyConstants, init_params, predictions: list[Prediction], cfg: TrackerConfig,
+                 points: torch.Tensor | None = None):
     """Prediction, segment-length and shape terms."""
-    pts = body_points(params, const)
+    pts = body_points(params, const) if points is None else points
     e = params.new_zeros(())
     for pred in predictions:
         ok = torch.isfinite(pred.points).all(-1)
@@ -148,8 +151,9 @@ def fit_frame(pyramid: list[torch.Tensor], bank: TemplateBank, const: BodyConsta
         def closure():
             opt.zero_grad()
             p = start + z * scale
-            e = image_energy(p, const, image, tmpl, known, depth, cfg, level, vis=vis) + prior_energy(
-                p, const, init_params, predictions, cfg)
+            pts = body_points(p, const)  # shared by both terms
+            e = image_energy(p, const, image, tmpl, known, depth, cfg, level, vis=vis, points=pts) + prior_energy(
+                p, const, init_params, predictions, cfg, points=pts)
             e.backward()
             return e
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -51,11 +52,10 @@ class Track:
     def num_frames(self) -> int:
         return int(self.points.shape[0])
 
-    def save(self, path) -> "Path":
+    def save(self, path) -> Path:
         """Write the track as ``.npz`` (all arrays) or ``.json`` (points, confidence, frames,
         with the body point names), atomically."""
         import json
-        from pathlib import Path
 
         from ..atomic import atomic_write
         from ..skeleton import JOINT_NAMES

@@ -23,6 +23,7 @@ import numpy as np
 
 from ..errors import MotionPriorError
 from ..skeleton import BONES, JOINT_INDEX, JOINT_NAMES, NUM_JOINTS
+from .stick import fit_axes
 
 _LEFT, _RIGHT, _MID = (60, 160, 255), (255, 120, 40), (80, 230, 80)
 _BACKGROUND = (18, 20, 28)
@@ -314,15 +315,7 @@ def _stick_view(ax, poses: np.ndarray, hor: int, ver: int, flip_ver: bool, title
         rgba = np.concatenate([colours, np.full((len(child), 1), alpha)], 1)
         ax.add_collection(LineCollection(segs[keep], colors=rgba[keep], linewidths=1.2))
         pts_all.append(segs[keep].reshape(-1, 2))
-    pts = np.concatenate(pts_all) if pts_all else np.zeros((0, 2))
-    if len(pts):
-        pad = 0.1
-        ax.set_xlim(pts[:, 0].min() - pad, pts[:, 0].max() + pad)
-        ax.set_ylim(pts[:, 1].min() - pad, pts[:, 1].max() + pad)
-    ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
-    ax.set_title(title, fontsize=8)
+    fit_axes(ax, np.concatenate(pts_all) if pts_all else np.zeros((0, 2)), 0.1, title, 8)
 
 
 def summary_figure(joints3d, joint_std=None, points2d=None, confidence=None, fps: float = 30.0):

@@ -32,15 +32,19 @@ def _draw_view(ax, joints: np.ndarray, hor: int, title: str | None) -> None:
     for style in ("solid", "dashed"):
         keep = styles == style
         ax.add_collection(LineCollection(flat[keep], colors=colours[keep], linewidths=0.8, linestyles=style))
-    pts = flat.reshape(-1, 2)
-    pad = 0.05
-    ax.set_xlim(pts[:, 0].min() - pad, pts[:, 0].max() + pad)
-    ax.set_ylim(pts[:, 1].min() - pad, pts[:, 1].max() + pad)
+    fit_axes(ax, flat.reshape(-1, 2), 0.05, title, 7)
+
+
+def fit_axes(ax, pts: np.ndarray, pad: float, title: str | None, fontsize: float) -> None:
+    """Equal-aspect limits around ``pts (N, 2)`` (metres) plus ``pad``, no ticks, a small title."""
+    if len(pts):
+        ax.set_xlim(pts[:, 0].min() - pad, pts[:, 0].max() + pad)
+        ax.set_ylim(pts[:, 1].min() - pad, pts[:, 1].max() + pad)
     ax.set_aspect("equal")
     ax.set_xticks([])
     ax.set_yticks([])
     if title:
-        ax.set_title(title, fontsize=7)
+        ax.set_title(title, fontsize=fontsize)
 
 
 def snippet_grid_figure(snippets: np.ndarray, titles: Sequence[str] | None = None, cols: int = 4):

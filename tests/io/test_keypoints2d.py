@@ -14,14 +14,7 @@ from motionprior.skeleton import JOINT_INDEX, JOINT_NAMES
 
 J = JOINT_INDEX
 MP = {n: i for i, n in enumerate(MEDIAPIPE_LANDMARKS)}
-CLIP = "Goal_Keeping_Tips_catch_f_cm_np1_fr_med_2"
-
-
-def _clip(shared_data):
-    folder = shared_data / "video" / "jhmdb_goalkeeping"
-    if not folder.is_dir():
-        pytest.skip(f"{folder} is missing (MOTIONPRIOR_DATA has no video/jhmdb_goalkeeping)")
-    return folder
+from tests.conftest import JHMDB_CLIP as CLIP
 
 
 def _landmarks(seed=0, frames=2):
@@ -172,8 +165,8 @@ def test_load_jhmdb_errors(tmp_path):
         load_jhmdb_joints(bad)
 
 
-def test_real_mediapipe_json(shared_data):
-    folder = _clip(shared_data)
+def test_real_mediapipe_json(jhmdb_clip):
+    folder = jhmdb_clip
     kp = load_mediapipe_json(folder / "pseudo_labels" / f"{CLIP}.mediapipe_pose_full.json")
     assert kp.points.shape == (40, 20, 2) and (kp.width, kp.height, kp.fps) == (320, 240, 30.0)
     assert np.isfinite(kp.points).all()  # a person in all 40 frames
@@ -198,8 +191,8 @@ def test_real_mediapipe_null_frames(shared_data):
     assert np.isfinite(kp.points[~null]).all()
 
 
-def test_real_jhmdb_yaml_and_mat_agree(shared_data):
-    folder = _clip(shared_data)
+def test_real_jhmdb_yaml_and_mat_agree(jhmdb_clip):
+    folder = jhmdb_clip
     gt = load_jhmdb_joints(folder / "joint_positions.yaml")
     assert gt.shape == (40, 15, 2) and gt.dtype == np.float32
     np.testing.assert_array_equal(load_jhmdb_joints(folder), gt)  # the folder picks the YAML
@@ -207,8 +200,8 @@ def test_real_jhmdb_yaml_and_mat_agree(shared_data):
     np.testing.assert_allclose(load_jhmdb_joints(folder / "joint_positions.mat"), gt, atol=1e-3)
 
 
-def test_real_jhmdb_lands_on_the_body(shared_data):
-    gt = load_jhmdb_joints(_clip(shared_data))
+def test_real_jhmdb_lands_on_the_body(jhmdb_clip):
+    gt = load_jhmdb_joints(jhmdb_clip)
     u, v = gt[..., 0], gt[..., 1]
     assert (u >= 0).all() and (u <= 320).all() and (v >= 0).all() and (v <= 240).all()
     j = {n: i for i, n in enumerate(JHMDB_JOINTS)}
@@ -226,8 +219,8 @@ def test_real_jhmdb_lands_on_the_body(shared_data):
     assert 110 < height < 160  # ~135 px tall, as SOURCE.txt says
 
 
-def test_real_jhmdb_and_mediapipe_agree(shared_data):
-    folder = _clip(shared_data)
+def test_real_jhmdb_and_mediapipe_agree(jhmdb_clip):
+    folder = jhmdb_clip
     gt = load_jhmdb_joints(folder)
     kp = load_mediapipe_json(folder / "pseudo_labels" / f"{CLIP}.mediapipe_pose_full.json")
     dist = np.linalg.norm(kp.points[:, list(JHMDB_BODY_INDEX)] - gt, axis=-1)  # (40, 15) px

@@ -18,14 +18,7 @@ from motionprior.tracker import (
 from motionprior.tracker.make_init import main, parse_points
 
 J = JOINT_INDEX
-CLIP = "Goal_Keeping_Tips_catch_f_cm_np1_fr_med_2"
-
-
-def _clip(shared_data):
-    folder = shared_data / "video" / "jhmdb_goalkeeping"
-    if not folder.is_dir():
-        pytest.skip(f"{folder} is missing (MOTIONPRIOR_DATA has no video/jhmdb_goalkeeping)")
-    return folder
+from tests.conftest import JHMDB_CLIP as CLIP
 
 
 def _similar(points, scale=180.0, angle=0.3, shift=(150.0, 40.0)):
@@ -224,8 +217,8 @@ def test_init_from_keypoints_filters():
         init_from_keypoints(_fake_kp(pts, conf), frame=1, min_confidence=2)
 
 
-def test_real_init_from_mediapipe(shared_data):
-    folder = _clip(shared_data)
+def test_real_init_from_mediapipe(jhmdb_clip):
+    folder = jhmdb_clip
     kp = load_mediapipe_json(folder / "pseudo_labels" / f"{CLIP}.mediapipe_pose_full.json")
     init = read_init(init_from_keypoints(kp, 0), kp.image_size)
     assert init.given.sum() >= 15
@@ -336,8 +329,8 @@ def test_make_init_help():
     assert proc.returncode == 0 and "--from-mediapipe" in proc.stdout and "l_wrist" in proc.stdout
 
 
-def test_real_make_init_from_mediapipe_with_video(shared_data, tmp_path):
-    folder = _clip(shared_data)
+def test_real_make_init_from_mediapipe_with_video(jhmdb_clip, tmp_path):
+    folder = jhmdb_clip
     out = tmp_path / "init.json"
     png = tmp_path / "init.png"
     proc = subprocess.run(

@@ -5,7 +5,6 @@ import pytest
 import torch
 
 from motionprior import MotionPriorError, PriorConfig, SnippetLayout, SnippetPrior, snippets_from_motions
-from motionprior.body_parts import PART_INDEX
 from motionprior.synth import generate_dataset, generate_motion
 from motionprior.synth.video import render_video
 from motionprior.tracker.appearance import TemplateBank, sample_parts
