@@ -21,5 +21,9 @@ ground_contact: true
 fix_sliding: true     # also remove planted feet's sliding in the ground plane
 contact_smooth: 0.05  # s: smoothness time scale of the depth-slip correction
 slide_smooth: 0.05    # s: smoothness time scale of the sliding correction
+adapt_proportions: true   # match the 2D source's bone proportions to the prior's, and back
+proportion_quantile: 0.95 # quantile of a bone's 2D length taken as its full length
+proportion_tolerance: 0.03 # relative mismatch left alone (only the excess is corrected)
+max_bone_factor: 1.6      # proportion factors clipped to [1/1.6, 1.6]
 pitch: 0.0            # rad, known camera tilt
 roll: 0.0

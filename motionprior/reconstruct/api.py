@@ -12,6 +12,7 @@ from ..skeleton import JOINT_NAMES, NUM_JOINTS
 from .config import ReconstructConfig
 from .exact import exact_point_variance
 from .posterior import prior_tensors
+from .proportions import MIN_FRAMES, bone_factors, prior_bone_lengths, rescale_bones
 from .result import Reconstruction
 from .solver import chunks, solve_snippets
 from .stitch import align_depths, blend, camera_points, choose_hypotheses, transition_costs
@@ -93,8 +94,16 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     if T_pad > T:  # too short for one snippet: the missing frames are left to the prior
         pts = torch.cat([pts, torch.full((T_pad - T, NUM_JOINTS, 2), float("nan"), dtype=pts.dtype)])
         mask = torch.cat([mask, torch.zeros(T_pad - T, NUM_JOINTS, dtype=torch.bool)])
-    starts, y, m = cut_windows(pts, mask, L, cfg.stride)
     pt, mom, st = prior_tensors(prior, cfg.exact_dim)
+    factors = torch.ones(NUM_JOINTS, dtype=torch.float64)
+    adapt = cfg.adapt_proportions and T >= MIN_FRAMES
+    if adapt:
+        factors, ref = bone_factors(pts, mask, prior_bone_lengths(pt), quantile=cfg.proportion_quantile,
+                                    max_factor=cfg.max_bone_factor, tolerance=cfg.proportion_tolerance,
+                                    noise=cfg.sigma)
+        seen = torch.where(mask[..., None], pts, torch.full_like(pts, float("nan")))
+        pts = rescale_bones(seen, 1.0 / factors, ref)
+    starts, y, m = cut_windows(pts, mask, L, cfg.stride)
     hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom, st=st)
     N, H = hyp.theta.shape
     snip = hyp.snippet.reshape(N, H, L, NUM_JOINTS, 3)
@@ -116,6 +125,8 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     joints, joint_var = blend(chosen, starts, T_pad, var)
     inlier, _ = blend(hyp.inlier[ar, path].reshape(N, L, NUM_JOINTS), starts, T_pad)
     joints = joints - torch.tensor([0.0, 0.0, float(joints[:, 0, 2].mean())], dtype=joints.dtype)
+    if adapt:
+        joints = rescale_bones(joints, factors, ref)
     contacts = None
     if cfg.ground_contact and T >= 3:
         joints, contacts = _ground_contact(joints[:T], prior.layout.fps, cfg)
@@ -126,7 +137,7 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
         window_starts=starts, component=hyp.component[ar, path],
         responsibilities=hyp.responsibilities[ar, path], inlier_prob=inlier[:T].float(),
         snippet_log_posterior=obj, log_posterior=float(obj.sum()), contacts=contacts,
-        fps=float(prior.layout.fps), config=cfg)
+        fps=float(prior.layout.fps), config=cfg, bone_factors=factors.float())
 
 
 def _ground_contact(joints: torch.Tensor, fps: float, cfg: ReconstructConfig):

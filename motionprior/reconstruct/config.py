@@ -38,6 +38,14 @@ class ReconstructConfig:
             ground plane by a smooth translation (it moves the body in the image by a little).
         contact_smooth: seconds: time scale of the smoothness of the depth-slip correction.
         slide_smooth: seconds: time scale of the smoothness of the sliding correction.
+        adapt_proportions: match the 2D source's bone proportions to the prior's before the lift
+            and give them back to the 3D after it (:mod:`~motionprior.reconstruct.proportions`),
+            for detectors, trackers and rigs that place joints differently from the mocap.
+        proportion_quantile: quantile of a bone's 2D length over the sequence taken as its full
+            length.
+        proportion_tolerance: relative mismatch of a bone's proportion left alone (only the
+            excess is corrected).
+        max_bone_factor: the proportion factors are clipped to ``[1 / max, max]``.
         pitch, roll: known camera tilt, radians.
     """
 
@@ -63,6 +71,10 @@ class ReconstructConfig:
     fix_sliding: bool = True
     contact_smooth: float = 0.05
     slide_smooth: float = 0.05
+    adapt_proportions: bool = True
+    proportion_quantile: float = 0.95
+    proportion_tolerance: float = 0.03
+    max_bone_factor: float = 1.6
     pitch: float = 0.0
     roll: float = 0.0
 
@@ -83,6 +95,10 @@ class ReconstructConfig:
             (self.contact_smooth > 0 and self.slide_smooth >= 0,
              f"contact_smooth must be > 0 and slide_smooth >= 0 seconds; got {self.contact_smooth!r}, "
              f"{self.slide_smooth!r}"),
+            (0.5 <= self.proportion_quantile <= 1.0,
+             f"proportion_quantile must be in [0.5, 1]; got {self.proportion_quantile!r}"),
+            (self.proportion_tolerance >= 0, f"proportion_tolerance must be >= 0; got {self.proportion_tolerance!r}"),
+            (self.max_bone_factor >= 1.0, f"max_bone_factor must be >= 1; got {self.max_bone_factor!r}"),
             (self.refine_steps >= 0, f"refine_steps must be >= 0; got {self.refine_steps!r}"),
             (self.closed_form or self.refine_steps > 0,
              "closed_form=False (autograd-only MAP) needs refine_steps > 0"),

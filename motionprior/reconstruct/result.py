@@ -30,6 +30,8 @@ class Reconstruction:
         log_posterior: their sum, nats.
         contacts: ``(T, 2)`` detected (left, right) foot contacts, or ``None``.
         fps: frame rate of the prior (the input is assumed to be at it).
+        bone_factors: ``(J,)`` ratio of each bone (joint to parent) of the 2D source to the
+            prior's, given back to ``joints3d`` (all 1 with ``adapt_proportions=False``).
         config: the options used.
     """
 
@@ -47,6 +49,7 @@ class Reconstruction:
     contacts: torch.Tensor | None
     fps: float
     config: ReconstructConfig
+    bone_factors: torch.Tensor | None = None
 
     @property
     def num_frames(self) -> int:
