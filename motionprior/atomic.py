@@ -28,6 +28,14 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], None], suffix: 
     return path
 
 
+def atomic_write_json(path: str | os.PathLike, doc, **dumps_options) -> Path:
+    """:func:`atomic_write` of ``json.dumps(doc, **dumps_options)``."""
+    import json
+
+    text = json.dumps(doc, **dumps_options)
+    return atomic_write(path, lambda tmp: Path(tmp).write_text(text), suffix=".json")
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)

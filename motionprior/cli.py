@@ -121,11 +121,9 @@ def cmd_track(args) -> None:
 
 
 def cmd_detect(args) -> None:
-    import json
-
     import numpy as np
 
-    from .atomic import atomic_write
+    from .atomic import atomic_write, atomic_write_json
     from .detect import detect_video
     from .io.video import read_video
     from .outputs import check_writable
@@ -140,8 +138,7 @@ def cmd_detect(args) -> None:
            "detector": "mediapipe pose 0.10.21 (pose_landmark_full)",
            "frames": [{"frame": t, "points": np.where(np.isfinite(p), np.round(p, 3), None).tolist(),
                        "confidence": np.round(c, 3).tolist()} for t, (p, c) in enumerate(zip(kp.points, kp.confidence))]}
-    written = [atomic_write(out / "detections.json", lambda t: Path(t).write_text(json.dumps(doc)), suffix=".json"),
-               atomic_write(out / "init.json", lambda t: Path(t).write_text(json.dumps(init, indent=1)), suffix=".json")]
+    written = [atomic_write_json(out / "detections.json", doc), atomic_write_json(out / "init.json", init, indent=1)]
     if args.prior:
         from .io.bvh_export import write_bvh
         from .outputs import camera_to_world

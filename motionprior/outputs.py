@@ -21,12 +21,11 @@ Files (``out/``):
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_write
+from .atomic import atomic_write, atomic_write_json
 from .errors import MotionPriorError
 from .skeleton import JOINT_NAMES
 
@@ -86,10 +85,11 @@ def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views
     tr, res = result.track, result.reconstruction
     raw = np.asarray(result.joints3d, dtype=np.float64)
     rigid = rigid_joints(raw)  # bone lengths do not depend on the frame
+    world = camera_to_world(rigid)
     d = result.diagnostics
     arrays = dict(joints3d=rigid.astype(np.float32), joints3d_raw=raw.astype(np.float32),
                   joint_std=np.asarray(result.joint_std, np.float32),
-                  joints_world=camera_to_world(rigid).astype(np.float32), frames=result.frames,
+                  joints_world=world.astype(np.float32), frames=result.frames,
                   theta=res.theta.numpy(), scale=res.scale.numpy(), translation=res.translation.numpy(),
                   window_starts=res.window_starts.numpy(), component=res.component.numpy(),
                   snippet_log_posterior=res.snippet_log_posterior.numpy(),
@@ -104,8 +104,8 @@ def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views
         fig = summary_figure(raw, np.asarray(result.joint_std), tr.points, tr.confidence, fps)
     paths = {"track_npz": tr.save(out / "track.npz"), "track_json": tr.save(out / "track.json"),
              "motion_npz": atomic_write(out / "motion3d.npz", lambda t: np.savez_compressed(t, **arrays), suffix=".npz"),
-             "motion_json": atomic_write(out / "motion3d.json", lambda t: Path(t).write_text(json.dumps(doc)), suffix=".json")}
-    write_bvh(out / "motion.bvh", camera_to_world(rigid), fps)
+             "motion_json": atomic_write_json(out / "motion3d.json", doc)}
+    write_bvh(out / "motion.bvh", world, fps)
     paths["bvh"] = out / "motion.bvh"
     if views:
         from .io.video import write_video

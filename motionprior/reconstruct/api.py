@@ -11,7 +11,7 @@ from ..errors import MotionPriorError
 from ..skeleton import JOINT_NAMES, NUM_JOINTS
 from .config import ReconstructConfig
 from .exact import exact_point_variance
-from .posterior import prior_tensors
+from .posterior import derived, prior_tensors
 from .proportions import MIN_FRAMES, bone_factors, prior_bone_lengths, rescale_bones
 from .result import Reconstruction
 from .solver import chunks, solve_snippets
@@ -98,7 +98,7 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     factors = torch.ones(NUM_JOINTS, dtype=torch.float64)
     adapt = cfg.adapt_proportions and T >= MIN_FRAMES
     if adapt:
-        factors, ref = bone_factors(pts, mask, prior_bone_lengths(pt), quantile=cfg.proportion_quantile,
+        factors, ref = bone_factors(pts, mask, derived(prior, "bone_lengths", prior_bone_lengths), quantile=cfg.proportion_quantile,
                                     max_factor=cfg.max_bone_factor, tolerance=cfg.proportion_tolerance,
                                     noise=cfg.sigma)
         seen = torch.where(mask[..., None], pts, torch.full_like(pts, float("nan")))

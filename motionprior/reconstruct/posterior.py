@@ -187,6 +187,25 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
 _CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
+def _entry(prior):
+    key = tuple((b.data_ptr(), b._version, b.dtype, str(b.device)) for b in prior.buffers())
+    hit = _CACHE.get(prior)
+    if hit is None or hit[0] != key:
+        pt = PriorTensors.from_prior(prior)
+        hit = (key, pt, PriorMoments.from_tensors(pt), {})
+        _CACHE[prior] = hit
+    return hit
+
+
+def derived(prior, name, make):
+    """``make(pt)`` of the prior's :class:`PriorTensors`, cached under ``name`` with them and
+    recomputed only when one of the prior's buffers changes."""
+    hit = _entry(prior)
+    if name not in hit[3]:
+        hit[3][name] = make(hit[1])
+    return hit[3][name]
+
+
 def prior_tensors(prior, exact_dim: int | None = None):
     """:class:`PriorTensors` and :class:`PriorMoments` of ``prior`` (and, with ``exact_dim``, its
     :class:`~motionprior.reconstruct.exact.SubspaceTensors` as a third item), computed once per
@@ -194,15 +213,7 @@ def prior_tensors(prior, exact_dim: int | None = None):
     them)."""
     from .exact import SubspaceTensors
 
-    key = tuple((b.data_ptr(), b._version, b.dtype, str(b.device)) for b in prior.buffers())
-    hit = _CACHE.get(prior)
-    if hit is None or hit[0] != key:
-        pt = PriorTensors.from_prior(prior)
-        hit = (key, pt, PriorMoments.from_tensors(pt), {})
-        _CACHE[prior] = hit
+    hit = _entry(prior)
     if exact_dim is None:
         return hit[1], hit[2]
-    sub = hit[3]
-    if exact_dim not in sub:
-        sub[exact_dim] = SubspaceTensors.from_tensors(hit[1], exact_dim)
-    return hit[1], hit[2], sub[exact_dim]
+    return hit[1], hit[2], derived(prior, ("subspace", exact_dim), lambda pt: SubspaceTensors.from_tensors(pt, exact_dim))

@@ -38,6 +38,8 @@ ADAPTED_BONES: tuple[int, ...] = SCALE_BONES + tuple(JOINT_NAMES.index(n) for n 
 MIN_LENGTH_IN_NOISE = 10.0
 #: Fewer frames than this say too little about a bone's full length: the factors stay 1.
 MIN_FRAMES = 30
+#: Parent of every joint, the pelvis its own (its "bone" has length 0).
+_PARENT_OR_SELF: tuple[int, ...] = tuple(j if p < 0 else p for j, p in enumerate(PARENTS))
 
 
 def prior_bone_lengths(pt: PriorTensors, num_joints: int = len(JOINT_NAMES)) -> torch.Tensor:
@@ -52,7 +54,7 @@ def prior_bone_lengths(pt: PriorTensors, num_joints: int = len(JOINT_NAMES)) -> 
     """
     K, P, _ = pt.means.shape
     L = P // num_joints
-    par = torch.tensor([max(p, 0) for p in PARENTS])
+    par = torch.tensor(_PARENT_OR_SELF)
     mu = pt.means.reshape(K, L, num_joints, 3)
     mean_sq = ((mu - mu[:, :, par]) ** 2).sum(-1)                                   # (K, L, J)
     M = pt.basis.reshape(K, L, num_joints, 3, -1)
@@ -117,7 +119,7 @@ def bone_factors(points2d: torch.Tensor, mask: torch.Tensor, ref_lengths: torch.
     J = refs.shape[1]
     pts = points2d.detach().to(torch.float64).cpu().numpy()
     ok = mask.detach().cpu().numpy().astype(bool)
-    par = np.array([max(p, 0) for p in PARENTS])
+    par = np.array(_PARENT_OR_SELF)
     length = np.linalg.norm(pts - pts[:, par], axis=-1)                       # (T, J)
     length = np.where(ok & ok[:, par], length, np.nan)
     length = _running_median(length, median_width) if median_width > 1 else length
@@ -185,6 +187,7 @@ def rescale_bones(x: torch.Tensor, factors: torch.Tensor, ref_lengths: torch.Ten
     path_fw: list[torch.Tensor] = []       # sum of f * w and of w from that anchor down to here
     path_w: list[torch.Tensor] = []
     zero = torch.zeros(x.shape[:-2] + (1,), dtype=x.dtype, device=x.device)
+    nan = torch.full_like(x[..., 0, :], float("nan"))
     for j in range(x.shape[-2]):  # parents come before their children
         xj, sj = x[..., j, :], seen[..., j, None]
         p = PARENTS[j]
@@ -197,8 +200,8 @@ def rescale_bones(x: torch.Tensor, factors: torch.Tensor, ref_lengths: torch.Ten
             oj = torch.where(has, anchor_out[p] + (fw / ww) * (xj - anchor_in[p]), xj)
         oj = torch.where(sj, oj, xj)
         out.append(oj)
-        anchor_in.append(torch.where(sj, xj, zero + float("nan") if p < 0 else anchor_in[p]))
-        anchor_out.append(torch.where(sj, oj, zero + float("nan") if p < 0 else anchor_out[p]))
+        anchor_in.append(torch.where(sj, xj, nan if p < 0 else anchor_in[p]))
+        anchor_out.append(torch.where(sj, oj, nan if p < 0 else anchor_out[p]))
         path_fw.append(torch.where(sj, zero, fw))
         path_w.append(torch.where(sj, zero, ww))
     return torch.stack(out, dim=-2)

@@ -6,6 +6,8 @@ Shapes: ``C`` colour channels, ``(h, w)`` template pixels (``w`` along the part,
 
 from __future__ import annotations
 
+import functools
+
 import torch
 import torch.nn.functional as F
 from kornia.geometry.transform import invert_affine_transform, warp_affine
@@ -70,8 +72,16 @@ def inside_image(affines: torch.Tensor, size: tuple[int, int], image_hw: tuple[i
 
 
 def template_grid(size: tuple[int, int], dtype=torch.float32, device=None) -> torch.Tensor:
-    """Homogeneous template pixel coordinates ``(h, w, 3)``: ``(column, row, 1)``."""
-    pix = create_meshgrid(size[0], size[1], normalized_coordinates=False, device=device, dtype=dtype)[0]
+    """Homogeneous template pixel coordinates ``(h, w, 3)``: ``(column, row, 1)``.
+
+    Built once per size, dtype and device (every warp of every frame needs it); read-only.
+    """
+    return _grid(int(size[0]), int(size[1]), dtype, None if device is None else torch.device(device))
+
+
+@functools.lru_cache(maxsize=32)
+def _grid(h: int, w: int, dtype, device) -> torch.Tensor:
+    pix = create_meshgrid(h, w, normalized_coordinates=False, device=device, dtype=dtype)[0]
     return torch.cat([pix, torch.ones_like(pix[..., :1])], -1)
 
 

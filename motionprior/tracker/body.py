@@ -131,7 +131,7 @@ def body_points(params: torch.Tensor, const: BodyConstants) -> torch.Tensor:
         torch.Size([20, 2])
     """
     ang = params[..., ANGLES]
-    seg = params[..., LENGTHS, None] * torch.stack([torch.sin(ang), -torch.cos(ang)], -1)      # (..., 14, 2)
+    seg = params[..., LENGTHS, None] * _direction(ang)                                        # (..., 14, 2)
     up = seg[..., 0, :] / params[..., 3:4]
     right = torch.stack([-up[..., 1], up[..., 0]], -1)
     lateral = params[..., 6:10, None] * right[..., None, :]                                    # (..., 4, 2)

@@ -21,7 +21,7 @@ from kornia.losses import geman_mcclure_loss
 from .appearance import TemplateBank, inside_image, level_affines, sample_parts
 from .body import BodyConstants, body_points, parameter_scale, part_affines
 from .config import TrackerConfig
-from .support import support_maps
+from .support import occlusion, part_coverage, support_maps
 
 
 @dataclass
@@ -54,7 +54,6 @@ class FrameFit:
         residual: ``(Q,)`` mean robust residual per visible template pixel and channel.
         appearance, support: per level, ``(Q, C, h, w)`` warped appearance and ``(Q, h, w)``
             visibility at the fitted parameters (for the template update).
-        energy: final objective.
     """
 
     params: torch.Tensor
@@ -63,7 +62,6 @@ class FrameFit:
     residual: torch.Tensor
     appearance: list[torch.Tensor]
     support: list[torch.Tensor]
-    energy: float
 
 
 def visibility(params, const: BodyConstants, image_hw, depth, cfg: TrackerConfig, level: int) -> torch.Tensor:
@@ -71,6 +69,33 @@ def visibility(params, const: BodyConstants, image_hw, depth, cfg: TrackerConfig
     A = level_affines(part_affines(params, const, cfg.template_size), level)
     inside = inside_image(A, cfg.template_size, image_hw)
     return support_maps(A, cfg.template_size, depth, cfg.edge) * inside if cfg.support_maps else inside
+
+
+def _robust_residual(app, template, cfg: TrackerConfig) -> torch.Tensor:
+    """``(Q, h, w)`` Geman-McClure residual of the warped appearance against the templates."""
+    return geman_mcclure_loss(app / cfg.noise, template / cfg.noise).mean(1)
+
+
+def order_scores(params, const: BodyConstants, image, template, known, orders: torch.Tensor, cfg: TrackerConfig,
+                 level: int) -> torch.Tensor:
+    """``(O,)`` mean robust residual per visible template pixel under each depth order ``(O, Q)``.
+
+    The image is sampled and the parts' coverage computed once; only the occlusion depends on
+    the order. The mean, not the sum, so that hiding a part is not a way to a lower score.
+    """
+    size = cfg.template_size
+    A = level_affines(part_affines(params, const, size), level)
+    rho = _robust_residual(sample_parts(image, A, size), template, cfg)
+    inside = inside_image(A, size, image.shape[-2:])
+    cov = part_coverage(A, size, cfg.edge)
+    scores = []
+    for d in orders:
+        vis = occlusion(cov, d) * inside
+        w = known * vis
+        res = (w * rho).sum((1, 2)) / w.sum((1, 2)).clamp_min(1e-6)
+        seen = vis.sum((1, 2))
+        scores.append((res * seen).sum() / seen.sum().clamp_min(1e-6))
+    return torch.stack(scores)
 
 
 def image_energy(params, const: BodyConstants, image, template, known, depth, cfg: TrackerConfig,
@@ -87,7 +112,7 @@ def image_energy(params, const: BodyConstants, image, template, known, depth, cf
     if vis is None:
         vis = visibility(params, const, image.shape[-2:], depth, cfg, level)
     w = known * vis
-    rho = geman_mcclure_loss(app / cfg.noise, template / cfg.noise).mean(1)  # (Q, h, w)
+    rho = _robust_residual(app, template, cfg)
     det = (A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]).abs().detach()  # image px per template px
     area = det * size[0] * size[1]
     e = (area * (w * rho).mean((1, 2))).sum()
@@ -158,22 +183,20 @@ def fit_frame(pyramid: list[torch.Tensor], bank: TemplateBank, const: BodyConsta
             return e
 
         opt.step(closure)
-    return evaluate_frame(pyramid, bank, const, start + z.detach() * scale, init_params, depth, predictions, cfg)
+    return evaluate_frame(pyramid, bank, const, start + z.detach() * scale, depth, cfg)
 
 
-def evaluate_frame(pyramid, bank, const: BodyConstants, params: torch.Tensor, init_params: torch.Tensor,
-                   depth: torch.Tensor, predictions: list[Prediction], cfg: TrackerConfig) -> FrameFit:
+def evaluate_frame(pyramid, bank, const: BodyConstants, params: torch.Tensor, depth: torch.Tensor,
+                   cfg: TrackerConfig) -> FrameFit:
     """The :class:`FrameFit` of fixed parameters: appearance and support at every level."""
     with torch.no_grad():
         apps, sups = [], []
         res = vis = None
-        energy = 0.0
         for level in range(len(pyramid)):
-            e, app, sup, r, v = image_energy(params, const, pyramid[level], bank.template(level), bank.weight(level),
+            _, app, sup, r, v = image_energy(params, const, pyramid[level], bank.template(level), bank.weight(level),
                                              depth, cfg, level, with_details=True)
             apps.append(app)
             sups.append(sup)
             if level == 0:
                 res, vis = r, v
-                energy = float(e + prior_energy(params, const, init_params, predictions, cfg))
-    return FrameFit(params, body_points(params, const), vis, res, apps, sups, energy)
+    return FrameFit(params, body_points(params, const), vis, res, apps, sups)

@@ -55,9 +55,7 @@ class Track:
     def save(self, path) -> Path:
         """Write the track as ``.npz`` (all arrays) or ``.json`` (points, confidence, frames,
         with the body point names), atomically."""
-        import json
-
-        from ..atomic import atomic_write
+        from ..atomic import atomic_write, atomic_write_json
         from ..skeleton import JOINT_NAMES
 
         path = Path(path)
@@ -71,7 +69,7 @@ class Track:
             doc = {"joint_names": list(JOINT_NAMES), "image_size": list(self.image_size), "fps": self.fps,
                    "frames": [{"frame": int(f), "points": np.round(p, 3).tolist(), "confidence": np.round(c, 3).tolist()}
                               for f, p, c in zip(self.frames, self.points, self.confidence)]}
-            return atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(doc)), suffix=".json")
+            return atomic_write_json(path, doc)
         from ..errors import MotionPriorError
         raise MotionPriorError(f"Track.save writes .npz or .json; got {path}")
 

@@ -42,6 +42,24 @@ def coverage(affines: torch.Tensor, size: tuple[int, int], points: torch.Tensor,
     return inside.reshape(affines.shape[0], *points.shape[:-1])
 
 
+def part_coverage(affines: torch.Tensor, size: tuple[int, int], edge: float = 1.5) -> torch.Tensor:
+    """``(Q_cover, Q, h, w)``: how much each part covers every template pixel of every part.
+
+    Independent of the depth order, so several orders can share it (:func:`occlusion`).
+    """
+    g = template_grid(size, affines.dtype)
+    xy = torch.einsum("qij,hwj->qhwi", affines, g)                         # (Q, h, w, 2)
+    return coverage(affines, size, xy, edge)
+
+
+def occlusion(cov: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
+    """``(Q, h, w)`` visibility from :func:`part_coverage` and a depth order ``(Q,)``
+    (smaller is nearer): the probability that no nearer part covers the pixel."""
+    nearer = (depth[:, None] < depth[None, :]).to(cov.dtype)               # [q, p]: q in front of p
+    log_free = torch.log1p(-(cov * nearer[..., None, None]).clamp(max=1 - 1e-6))
+    return log_free.sum(0).exp()
+
+
 def support_maps(affines: torch.Tensor, size: tuple[int, int], depth: torch.Tensor,
                  edge: float = 1.5) -> torch.Tensor:
     """Visibility of every template pixel of every part, ``(Q, h, w)`` in [0, 1].
@@ -59,9 +77,4 @@ def support_maps(affines: torch.Tensor, size: tuple[int, int], depth: torch.Tens
         >>> float(vis[0, 2, 2]), float(vis[1, 2, 2]) < 0.05             # the far one is hidden
         (1.0, True)
     """
-    g = template_grid(size, affines.dtype)
-    xy = torch.einsum("qij,hwj->qhwi", affines, g)                         # (Q, h, w, 2)
-    cov = coverage(affines, size, xy, edge)                                # (Q_cover, Q, h, w)
-    nearer = (depth[:, None] < depth[None, :]).to(affines.dtype)           # [q, p]: q in front of p
-    log_free = torch.log1p(-(cov * nearer[..., None, None]).clamp(max=1 - 1e-6))
-    return log_free.sum(0).exp()
+    return occlusion(part_coverage(affines, size, edge), depth)

@@ -13,10 +13,10 @@ from ..errors import MotionPriorError
 from ..io.video import as_frames
 from ..skeleton import JOINT_INDEX, NUM_JOINTS
 from .appearance import TemplateBank
-from .body import NUM_PARTS, constants_from_points, fit_parameters
+from .body import constants_from_points, fit_parameters
 from .config import TrackerConfig
 from .feedback import forecast
-from .fit import FrameFit, Prediction, evaluate_frame, fit_frame, image_energy
+from .fit import FrameFit, Prediction, evaluate_frame, fit_frame, order_scores
 from .init import InitPose, complete_pose, init_from_array, read_init
 from .result import Track
 
@@ -103,12 +103,11 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
     order = 0
     bank = TemplateBank(cfg.template_frames, cfg.anchor_weight)
     pyr = _pyramid(frames[pose.frame], cfg.levels)
-    first = fit_frame_at(pyr, bank, const, p0, orders[order], cfg)
+    first = fit_frame_at(pyr, const, p0, orders[order], cfg)
     bank.add(first.appearance, first.support)
     fits = [first]
     depths = [orders[order]]
     confs = [torch.where(torch.as_tensor(np.array(pose.given)), 1.0, 0.5).to(torch.float32)]
-    part_conf = torch.ones(NUM_PARTS)
     for t in range(pose.frame + 1, T):
         pyr = _pyramid(frames[t], cfg.levels)
         prev = fits[-1]
@@ -128,8 +127,8 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
                                         cfg.feedback_weight, cfg.feedback_robust or None))
                 depth = fc.part_depth.float()
         if depth is None:
-            depth = _best_order(pyr, bank, const, start, orders, order, cfg)
-            order = int((orders == depth).all(1).nonzero()[0])
+            order = _best_order(pyr, bank, const, start, orders, order, cfg)
+            depth = orders[order]
         fit = fit_frame(pyr, bank, const, start, p0, depth, preds, cfg)
         part_conf, conf = _confidence(fit, cfg)
         bank.add(fit.appearance, fit.support, quality=part_conf)
@@ -147,9 +146,9 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
         config=cfg, seconds=time.perf_counter() - t0)
 
 
-def fit_frame_at(pyr, bank, const, params, depth, cfg) -> FrameFit:
+def fit_frame_at(pyr, const, params, depth, cfg) -> FrameFit:
     """The first frame: its own appearance at the initial parameters."""
-    return evaluate_frame(pyr, _Blank(pyr, const, params, cfg), const, params, params, depth, [], cfg)
+    return evaluate_frame(pyr, _Blank(pyr, const, params, cfg), const, params, depth, cfg)
 
 
 class _Blank:
@@ -168,20 +167,13 @@ class _Blank:
         return torch.ones_like(self._app[level][:, 0])
 
 
-def _best_order(pyr, bank, const, params, orders, current, cfg, margin: float = 0.02):
-    """The candidate depth order whose visible pixels match their templates best at ``params``
-    (the current one unless another is better by ``margin``). The mean per visible pixel, not
-    the sum, so that hiding a part is not a way to a lower score."""
+def _best_order(pyr, bank, const, params, orders, current: int, cfg, margin: float = 0.02) -> int:
+    """Index of the candidate depth order whose visible pixels match their templates best at
+    ``params`` (the current one unless another is better by ``margin``)."""
     if not cfg.support_maps:
-        return orders[current]
+        return current
     lv = min(1, len(pyr) - 1)
-    scores = []
     with torch.no_grad():
-        for d in orders:
-            _, _, vis, res, _ = image_energy(params, const, pyr[lv], bank.template(lv), bank.weight(lv), d, cfg, lv,
-                                             with_details=True)
-            seen = vis.sum((1, 2))
-            scores.append((res * seen).sum() / seen.sum().clamp_min(1e-6))
-    e = torch.stack(scores)
+        e = order_scores(params, const, pyr[lv], bank.template(lv), bank.weight(lv), orders, cfg, lv)
     best = int(e.argmin())
-    return orders[best] if e[best] < (1 - margin) * e[current] else orders[current]
+    return best if e[best] < (1 - margin) * e[current] else current

@@ -23,18 +23,15 @@ import numpy as np
 
 from ..errors import MotionPriorError
 from ..skeleton import BONES, JOINT_INDEX, JOINT_NAMES, NUM_JOINTS
+from ..synth.rotations import rot_x, rot_y
+from .overlay import _LEFT, _MID, _RIGHT, _colour  # noqa: F401  (one palette for 2D and 3D)
 from .stick import fit_axes
 
-_LEFT, _RIGHT, _MID = (60, 160, 255), (255, 120, 40), (80, 230, 80)
 _BACKGROUND = (18, 20, 28)
 _GRID, _GRID_AXIS = (52, 56, 70), (78, 84, 104)
 _FEET = tuple(JOINT_INDEX[n] for n in ("l_ankle", "l_toe", "r_ankle", "r_toe"))
 #: Default look-down angle of the 3D panel (radians), so the ground grid reads as a plane.
 DEFAULT_ELEVATION = float(np.radians(15.0))
-
-
-def _colour(name: str):
-    return _LEFT if name.startswith("l_") else _RIGHT if name.startswith("r_") else _MID
 
 
 def _real(name: str, value) -> float:
@@ -77,11 +74,7 @@ def _sequence(joints3d, name: str = "joints3d") -> np.ndarray:
 
 def _view_rotation(yaw: float, elevation: float) -> np.ndarray:
     """``(3, 3)`` taking camera-frame offsets to view coordinates (x right, y down, z depth)."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    turn = np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
-    ce, se = np.cos(elevation), np.sin(elevation)
-    tilt = np.array([[1.0, 0.0, 0.0], [0.0, ce, -se], [0.0, se, ce]])
-    return tilt @ turn
+    return rot_x(elevation) @ rot_y(-yaw)
 
 
 def _to_view(points: np.ndarray, yaw: float, centre: np.ndarray, elevation: float) -> np.ndarray:
@@ -149,13 +142,13 @@ def _draw_grid(img, yaw, centre, scale, size, ground_y, elevation, spacing=0.5) 
     n = int(min(max(np.ceil(reach / spacing), 2), 8))
     ticks = np.arange(-n, n + 1) * spacing
     cx, cz = centre[0], centre[2]
-    for k, t in enumerate(ticks):
-        for a, b in (([cx + t, ground_y, cz - n * spacing], [cx + t, ground_y, cz + n * spacing]),
-                     ([cx - n * spacing, ground_y, cz + t], [cx + n * spacing, ground_y, cz + t])):
-            uv = project_view(np.array([a, b]), yaw, centre, scale, size, elevation)
-            p, q = (tuple(int(round(c)) for c in x) for x in uv)
-            colour = _GRID_AXIS if ticks[k] == 0 else _GRID
-            cv2.line(img, p, q, colour, 1, cv2.LINE_AA)
+    lo, hi = -n * spacing, n * spacing
+    ends = np.array([[[cx + t, ground_y, cz + lo], [cx + t, ground_y, cz + hi],
+                      [cx + lo, ground_y, cz + t], [cx + hi, ground_y, cz + t]] for t in ticks])   # (n, 4, 3)
+    uv = np.rint(project_view(ends.reshape(-1, 3), yaw, centre, scale, size, elevation)).astype(int).reshape(-1, 2, 2)
+    for k, (p, q) in enumerate(uv):
+        colour = _GRID_AXIS if ticks[k // 2] == 0 else _GRID
+        cv2.line(img, tuple(int(c) for c in p), tuple(int(c) for c in q), colour, 1, cv2.LINE_AA)
 
 
 def draw_skeleton_3d(joints, yaw: float, size=(240, 240), *, centre=None, scale=None, ground_y=None,
@@ -205,8 +198,9 @@ def draw_skeleton_3d(joints, yaw: float, size=(240, 240), *, centre=None, scale=
     _draw_grid(img, yaw, centre, scale, (h, w), ground_y, elevation)
 
     safe = np.where(ok[:, None], joints, centre)
-    uv = project_view(safe, yaw, centre, scale, (h, w), elevation)
-    depth = _to_view(safe, yaw, centre, elevation)[:, 2]
+    view = _to_view(safe, yaw, centre, elevation)
+    uv = scale * view[:, :2] + np.array([w / 2.0, h / 2.0])
+    depth = view[:, 2]
     live = depth[ok]
     near, far = float(live.min()), float(live.max())
     span = max(far - near, 1e-6)
