@@ -48,7 +48,7 @@ def cmd_reconstruct(args) -> None:
     init = read_init(init_path, frames.shape[1:3])   # checks the init against the frame size
     res = reconstruct_video(frames, init, prior, tracker=_options(args.tracker, "--tracker"),
                             solver=_options(args.solver, "--solver"), feedback=not args.no_feedback,
-                            progress=not args.quiet)
+                            progress=not args.quiet, fps=fps)
     views = render_views(res, frames)
     paths = write_outputs(out, res, frames, fps, rendered=views)
     if args.tensorboard:
@@ -112,9 +112,8 @@ def cmd_track(args) -> None:
     frames, fps = read_video(_exists(args.video, "video"), max_frames=args.max_frames)
     prior = SnippetPrior.load(_exists(args.prior, "prior")) if args.prior else None
     out = check_writable(args.out)
-    tr = track(frames, str(_exists(args.init, "init file")), prior=prior, progress=not args.quiet,
+    tr = track(frames, str(_exists(args.init, "init file")), prior=prior, progress=not args.quiet, fps=fps,
                **_options(args.tracker, "--tracker"))
-    tr.fps = fps
     for p in (tr.save(out / "track.npz"), tr.save(out / "track.json"),
               write_video(out / "overlay.mp4", draw_track(frames, tr), fps)):
         print(f"  {p}")

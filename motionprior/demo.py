@@ -109,7 +109,7 @@ def run_demo(out: str | os.PathLike = "out/demo", data: str = "synthetic", frame
     say(f"[3/5] rendering {test.num_frames} frames of the held-out motion {test.name!r}", flush=True)
     vid = render_video(test, theta=theta, image_size=(240, 320), body_height_px=170, seed=1)
     say("[4/5] tracking (with 3D feedback) and reconstructing", flush=True)
-    res = reconstruct_video(vid.frames, vid.points2d[0], prior, progress=progress)
+    res = reconstruct_video(vid.frames, vid.points2d[0], prior, progress=progress, fps=vid.fps)
     truth = to_camera(torch.as_tensor(test.joints, dtype=torch.float64), torch.tensor(theta, dtype=torch.float64))
     pred = torch.as_tensor(res.joints3d, dtype=torch.float64)
     e3 = 1000 * float(mpjpe(pred, truth))

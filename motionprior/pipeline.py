@@ -81,7 +81,8 @@ def track_sigma(points: np.ndarray, share: float = 0.01, floor: float = 2.0) -> 
 
 def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None = None,
                       solver: ReconstructConfig | dict | None = None, feedback: bool = True,
-                      min_confidence: float = 0.05, progress: bool = False) -> VideoReconstruction:
+                      min_confidence: float = 0.05, progress: bool = False,
+                      fps: float | None = None) -> VideoReconstruction:
     """Track a video from its frame-1 initialisation, then reconstruct the 3D motion.
 
     Args:
@@ -95,6 +96,7 @@ def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None =
         feedback: feed the prior's 3D prediction back into the tracker.
         min_confidence: 2D points below this confidence count as missing in the lift.
         progress: print progress.
+        fps: frame rate of a ``video`` array, recorded in the track (see :func:`~motionprior.track`).
 
     Returns:
         :class:`VideoReconstruction`.
@@ -107,7 +109,7 @@ def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None =
     """
     tcfg = tracker if isinstance(tracker, TrackerConfig) else TrackerConfig.from_options(None, **(tracker or {}))
     t0 = time.perf_counter()
-    tr = track(video, init, prior=prior if feedback else None, config=tcfg, progress=progress)
+    tr = track(video, init, prior=prior if feedback else None, config=tcfg, progress=progress, fps=fps)
     t1 = time.perf_counter()
     if isinstance(solver, ReconstructConfig):
         rcfg = solver

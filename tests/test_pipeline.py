@@ -65,7 +65,7 @@ def test_outputs_are_written_and_the_bvh_round_trips(prior, clip, tmp_path):
 
 def test_cli_reconstruct_end_to_end_and_bad_input(prior, clip, tmp_path, capsys):
     _, vid = clip
-    video = write_video(tmp_path / "clip.mp4", vid.frames, 30.0)
+    video = write_video(tmp_path / "clip.mp4", vid.frames, 24.0)
     init = write_init(tmp_path / "init.json", vid.points2d[0])
     ckpt = prior.save(tmp_path / "prior.pt")
     out = tmp_path / "out"
@@ -73,6 +73,8 @@ def test_cli_reconstruct_end_to_end_and_bad_input(prior, clip, tmp_path, capsys)
     assert cli(["reconstruct", str(video), "--init", str(init), "--prior", str(ckpt), "--out", str(out), "--quiet",
                 "--tensorboard", str(tb)]) == 0
     assert (out / "motion.bvh").exists() and (out / "turntable.mp4").exists()
+    # the video's own frame rate, in the track as in the 3D motion
+    assert float(np.load(out / "track.npz")["fps"]) == float(np.load(out / "motion3d.npz")["fps"]) == 24.0
     assert any(p.name.startswith("events.out.tfevents") for p in tb.iterdir())
     # bad input: a clear message naming the file, status 2, nothing written
     cases = {

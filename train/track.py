@@ -41,8 +41,7 @@ def run_track(cfg: DictConfig):
         frames, fps = read_video(cfg.video)
         init = cfg.init
     prior = SnippetPrior.load(cfg.prior_checkpoint) if cfg.prior_checkpoint else None
-    tr = track(frames, init, prior=prior, config=options, progress=bool(cfg.progress))
-    tr.fps = float(fps)
+    tr = track(frames, init, prior=prior, config=options, progress=bool(cfg.progress), fps=fps)
     out = Path(cfg.out)
     paths = [tr.save(out / "track.npz"), tr.save(out / "track.json")]
     overlay = draw_track(frames, tr, None if truth is None else truth[tr.frames])

@@ -66,7 +66,7 @@ def _confidence(fit: FrameFit, cfg: TrackerConfig) -> tuple[torch.Tensor, torch.
 
 
 def track(video, init, prior=None, config: TrackerConfig | None = None, progress: bool = False,
-          **options) -> Track:
+          fps: float | None = None, **options) -> Track:
     """Track the 20 body points through a video with the cardboard-people patch model.
 
     Args:
@@ -78,6 +78,8 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
             frame (conditioned on the recent track) is favoured, and sets the depth order.
         config: a :class:`TrackerConfig`; keyword ``options`` override its fields.
         progress: print one line per 25 frames.
+        fps: frame rate recorded in the track, for a ``video`` array (a file's own rate is read
+            from it); 30 when neither gives one.
 
     Returns:
         :class:`Track` from the init frame to the last frame.
@@ -88,7 +90,7 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
         >>> res = mp.reconstruct(tr.points, prior, confidence=tr.confidence)       # doctest: +SKIP
     """
     cfg = TrackerConfig.from_options(config, **options)
-    frames, fps = as_frames(video)
+    frames, video_fps = as_frames(video)
     T, H, W = frames.shape[:3]
     pose = _resolve_init(init, (H, W))
     if pose.frame >= T:
@@ -142,7 +144,7 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
         points=stack([f.points for f in fits]).astype(np.float32), confidence=stack(confs).astype(np.float32),
         params=stack([f.params for f in fits]), part_visibility=stack([f.visibility for f in fits]),
         part_residual=stack([f.residual for f in fits]), part_depth=stack(depths),
-        frames=np.arange(pose.frame, T), image_size=(H, W), fps=float(fps or 30.0), constants=const,
+        frames=np.arange(pose.frame, T), image_size=(H, W), fps=float(fps or video_fps or 30.0), constants=const,
         config=cfg, seconds=time.perf_counter() - t0)
 
 

@@ -70,8 +70,9 @@ def test_support_maps_zero_the_weight_of_an_occluded_part():
 
 def test_tracker_stays_put_on_a_still_video():
     frames, p0, _ = _still_video(_pose(), frames=5)
-    tr = track(frames, p0)
+    tr = track(frames, p0, fps=25.0)
     assert tr.points.shape == (5, 20, 2) and tr.confidence.shape == (5, 20)
+    assert tr.fps == 25.0  # an array has no rate of its own: the caller's is kept
     err = np.linalg.norm(tr.points - p0, axis=-1)
     assert err.max() < 1.0, err.max()
 
