@@ -76,3 +76,12 @@ def test_default_yaml_matches_the_dataclass_defaults(group, cls):
     with initialize_config_dir(config_dir=str(CONFIGS / group), version_base="1.3"):
         cfg = OmegaConf.to_container(compose(config_name="default"), resolve=True)
     assert config(**cfg) == config(), f"configs/{group}/default.yaml drifted from the dataclass defaults"
+
+
+def test_cmu_data_config_matches_the_packaged_constants():
+    # configs/ is not installed with the package, so datasets.load_cmu keeps its own copy
+    from motionprior.datasets import CMU_EXCLUDE, CMU_VAL_SUBJECTS
+
+    cfg = OmegaConf.load(CONFIGS / "data" / "cmu.yaml")
+    assert tuple(cfg.options.exclude) == CMU_EXCLUDE
+    assert tuple(cfg.val_subjects) == CMU_VAL_SUBJECTS

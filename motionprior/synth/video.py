@@ -454,6 +454,7 @@ def render_video(motion: Motion, *, theta: float = 0.0, scale: float | None = No
     visibility = np.empty((T, NUM_JOINTS), bool)
     part_depth = np.empty((T, NUM_PARTS), np.float32)
     uv64 = points2d.astype(np.float64)
+    offset64 = offset.astype(np.float64)
     gain = 1.0 + lighting * np.sin(2.0 * np.pi * np.arange(T) / (3.0 * motion.fps))
     for f in range(T):
         image = background.copy()
@@ -462,7 +463,7 @@ def render_video(motion: Motion, *, theta: float = 0.0, scale: float | None = No
         labels = labels_all[f]
         labels.fill(-1)
         part_depth[f] = _draw_frame(image, depth, core, labels, cam[f], uv64[f], height, scale,
-                                    offset.astype(np.float64), textures, size)
+                                    offset64, textures, size)
         visibility[f] = _visibility(uv64[f], cam[f, :, 2], depth, core, labels, size)
         if lighting:
             image *= gain[f]

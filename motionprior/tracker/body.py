@@ -32,12 +32,11 @@ from dataclasses import dataclass
 
 import torch
 
-from ..body_parts import PART_JOINTS, PART_NAMES
+from ..body_parts import NUM_PARTS, PART_JOINTS, PART_NAMES
 from ..errors import MotionPriorError
 from ..skeleton import JOINT_INDEX, NUM_JOINTS
 
 NUM_PARAMS = 34
-NUM_PARTS = len(PART_NAMES)
 #: The 12 limb segments in parameter order: (part, start joint, end joint).
 LIMB_SEGMENTS: tuple[tuple[str, str, str], ...] = tuple(
     (f"{s}_{part}", f"{s}_{a}", f"{s}_{b}")

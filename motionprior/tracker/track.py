@@ -8,12 +8,12 @@ import numpy as np
 import torch
 from kornia.geometry.transform import build_pyramid
 
-from ..body_parts import PART_JOINTS, PART_NAMES
+from ..body_parts import PART_NAMES
 from ..errors import MotionPriorError
 from ..io.video import as_frames
-from ..skeleton import JOINT_INDEX, NUM_JOINTS
+from ..skeleton import NUM_JOINTS
 from .appearance import TemplateBank
-from .body import constants_from_points, fit_parameters
+from .body import PART_END, PART_START, constants_from_points, fit_parameters
 from .config import TrackerConfig
 from .feedback import forecast
 from .fit import FrameFit, Prediction, evaluate_frame, fit_frame, order_scores
@@ -21,8 +21,8 @@ from .init import InitPose, complete_pose, init_from_array, read_init
 from .result import Track
 
 #: Parts that touch every body point (for its confidence).
-_JOINT_PARTS = [[q for q, p in enumerate(PART_NAMES) if JOINT_INDEX[PART_JOINTS[p][0]] == j
-                 or JOINT_INDEX[PART_JOINTS[p][1]] == j] or [PART_NAMES.index("torso")] for j in range(NUM_JOINTS)]
+_JOINT_PARTS = [[q for q in range(len(PART_NAMES)) if j in (PART_START[q], PART_END[q])] or [PART_NAMES.index("torso")]
+                for j in range(NUM_JOINTS)]
 
 
 def depth_orders(dtype=torch.float64) -> torch.Tensor:
