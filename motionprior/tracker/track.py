@@ -46,7 +46,7 @@ def depth_orders(dtype=torch.float64) -> torch.Tensor:
 
 def _pyramid(frame: np.ndarray, levels: int) -> list[torch.Tensor]:
     img = torch.from_numpy(frame).permute(2, 0, 1)[None].to(torch.float32) / 255.0
-    return [p[0] for p in build_pyramid(img, levels - 1)] if levels > 1 else [img[0]]
+    return [p[0] for p in build_pyramid(img, levels)]
 
 
 def _resolve_init(init, image_size) -> InitPose:

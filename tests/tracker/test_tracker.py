@@ -160,3 +160,11 @@ def test_sample_parts_equals_kornia_warp_affine():
     assert ours.shape == (2, 3, 10, 20)
     assert torch.allclose(ours, ref, atol=1e-9)
     assert (ours[1] == 0).any()        # part of the second patch leaves the image: zero padding
+
+
+def test_the_pyramid_has_the_configured_levels():
+    from motionprior.tracker.track import _pyramid
+
+    frame = np.zeros((64, 96, 3), np.uint8)
+    assert [tuple(p.shape[-2:]) for p in _pyramid(frame, 3)] == [(64, 96), (32, 48), (16, 24)]
+    assert len(_pyramid(frame, 1)) == 1
