@@ -1,6 +1,7 @@
 # Options of motionprior.track (fields of motionprior.tracker.TrackerConfig).
 template_size: [10, 20]     # template pixels (across, along) of every part
-levels: 3                   # image pyramid levels, coarse to fine
+levels: 3                   # image pyramid levels, coarse to fine (at most)
+min_body_px: 60.0           # px: use a level only where the body is at least this tall
 iterations: 12              # LBFGS iterations per level
 template_frames: 6          # frames averaged into each part's template (1 = Ju et al.)
 anchor_weight: 1.0          # weight of the first frame's appearance in every template

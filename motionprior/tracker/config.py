@@ -11,7 +11,9 @@ from ..errors import MotionPriorError
 class TrackerConfig:
     """Attributes:
         template_size: ``(h, w)`` template pixels of every part (``w`` along the part).
-        levels: image pyramid levels, fitted coarse to fine.
+        levels: image pyramid levels, fitted coarse to fine (at most: see ``min_body_px``).
+        min_body_px: a level is used only where the body, as initialised, is at least this many
+            pixels tall in it; coarser ones blur a small person's limbs together.
         iterations: LBFGS iterations per level.
         template_frames: frames averaged into every part's template (1: Ju et al.'s single
             previous frame).
@@ -38,6 +40,7 @@ class TrackerConfig:
 
     template_size: tuple[int, int] = (10, 20)
     levels: int = 3
+    min_body_px: float = 60.0
     iterations: int = 12
     template_frames: int = 6
     anchor_weight: float = 1.0
@@ -61,6 +64,7 @@ class TrackerConfig:
         checks = [
             (len(ts) == 2 and all(int(v) == v and v >= 2 for v in ts), "template_size must be two integers >= 2"),
             (self.levels >= 1, "levels must be >= 1"),
+            (self.min_body_px >= 0, "min_body_px must be >= 0"),
             (self.iterations >= 1, "iterations must be >= 1"),
             (self.template_frames >= 1, "template_frames must be >= 1"),
             (self.anchor_weight >= 0, "anchor_weight must be >= 0"),

@@ -44,6 +44,15 @@ def depth_orders(dtype=torch.float64) -> torch.Tensor:
     return torch.tensor(out, dtype=dtype)
 
 
+def pyramid_levels(body_height_px: float, cfg: TrackerConfig) -> int:
+    """Pyramid levels for a body this tall at full resolution: ``cfg.levels`` at most, and none
+    where the body would be under ``cfg.min_body_px`` tall (always at least one)."""
+    fit = 1
+    while fit < cfg.levels and body_height_px / 2 ** fit >= cfg.min_body_px:
+        fit += 1
+    return fit
+
+
 def _pyramid(frame: np.ndarray, levels: int) -> list[torch.Tensor]:
     img = torch.from_numpy(frame).permute(2, 0, 1)[None].to(torch.float32) / 255.0
     return [p[0] for p in build_pyramid(img, levels)]
@@ -95,23 +104,24 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
     pose = _resolve_init(init, (H, W))
     if pose.frame >= T:
         raise MotionPriorError(f"the init is for frame {pose.frame}, but the video has {T} frames")
-    if min(H, W) < 2 ** (cfg.levels - 1) * 8:
-        raise MotionPriorError(f"frames of {W}x{H} px are too small for {cfg.levels} pyramid levels")
     t0 = time.perf_counter()
     full = torch.as_tensor(complete_pose(pose.points), dtype=torch.float32)
+    levels = pyramid_levels(float(full[:, 1].max() - full[:, 1].min()), cfg)
+    if min(H, W) < 2 ** (levels - 1) * 8:
+        raise MotionPriorError(f"frames of {W}x{H} px are too small for {levels} pyramid levels")
     const = constants_from_points(full)
     p0 = fit_parameters(full, const)
     orders = depth_orders(torch.float32)
     order = 0
     bank = TemplateBank(cfg.template_frames, cfg.anchor_weight)
-    pyr = _pyramid(frames[pose.frame], cfg.levels)
+    pyr = _pyramid(frames[pose.frame], levels)
     first = fit_frame_at(pyr, const, p0, orders[order], cfg)
     bank.add(first.appearance, first.support)
     fits = [first]
     depths = [orders[order]]
     confs = [torch.where(torch.as_tensor(np.array(pose.given)), 1.0, 0.5).to(torch.float32)]
     for t in range(pose.frame + 1, T):
-        pyr = _pyramid(frames[t], cfg.levels)
+        pyr = _pyramid(frames[t], levels)
         prev = fits[-1]
         before = fits[-2] if len(fits) > 1 else prev
         start = prev.params + 0.5 * (prev.params - before.params)

@@ -168,3 +168,11 @@ def test_the_pyramid_has_the_configured_levels():
     frame = np.zeros((64, 96, 3), np.uint8)
     assert [tuple(p.shape[-2:]) for p in _pyramid(frame, 3)] == [(64, 96), (32, 48), (16, 24)]
     assert len(_pyramid(frame, 1)) == 1
+
+
+def test_pyramid_levels_keep_the_body_resolvable():
+    from motionprior.tracker.track import pyramid_levels
+
+    cfg = TrackerConfig(levels=3, min_body_px=60.0)
+    assert [pyramid_levels(h, cfg) for h in (50.0, 130.0, 300.0, 2000.0)] == [1, 2, 3, 3]
+    assert pyramid_levels(300.0, TrackerConfig(levels=3, min_body_px=0.0)) == 3
