@@ -4,7 +4,7 @@
 
 Without ``--prior`` a prior (K = 32) is fitted on the built-in synthetic motions first. The
 sequence is a held-out synthetic walk rendered at a random yaw; rows: clean 2D and 20 % of the
-points missing in runs, then the scaling with T and with the number of components, then the
+points missing in runs (default settings, then with the faster ``exact_screen_dim=50``), then the scaling with T and with the number of components, then the
 per-snippet solver against the autograd-only MAP (``--autograd-steps``) on one objective: eq. (2)
 (robust log-likelihood plus the mixture's log-density) at each window's best snippet, summed.
 """
@@ -55,11 +55,13 @@ def main() -> None:
     walk = generate_motion("walk", rng=rng, num_frames=args.frames)
     print(f"prior: {prior}; threads: {torch.get_num_threads()}")
     print(f"{'case':<34}{'T':>6}{'K':>4}{'seconds':>9}{'frames/s':>10}{'P-MPJPE mm':>12}")
-    for variant in ("a_clean", "c_missing20"):
-        case = render_case(walk, variant, np.random.default_rng(1))
-        sec, res = _time(case.points2d, prior)
-        err = 1000 * float(p_mpjpe(res.joints3d.double(), case.truth))
-        print(f"{variant:<34}{args.frames:>6}{prior.num_components:>4}{sec:>9.2f}{args.frames / sec:>10.1f}{err:>12.1f}", flush=True)
+    for options in ({}, {"exact_screen_dim": 50}):
+        for variant in ("a_clean", "c_missing20"):
+            case = render_case(walk, variant, np.random.default_rng(1))
+            sec, res = _time(case.points2d, prior, **options)
+            err = 1000 * float(p_mpjpe(res.joints3d.double(), case.truth))
+            name = variant + (", exact_screen_dim=50" if options else "")
+            print(f"{name:<34}{args.frames:>6}{prior.num_components:>4}{sec:>9.2f}{args.frames / sec:>10.1f}{err:>12.1f}", flush=True)
     case = render_case(walk, "a_clean", np.random.default_rng(1))
     for T in (50, 100, 200, args.frames):
         sec, _ = _time(case.points2d[:T], prior)

@@ -12,6 +12,8 @@ screen_rank: 12       # directions per component in that screening E-step
 top_components: 8     # components given the exact E-steps
 exact_dim: 150        # leading directions of the global covariance for the exact E-step
 exact_iters: 1        # camera and weight updates after exact E-steps, before the last one
+exact_screen_dim: 0   # > 0: rank the top components by an exact E-step in this many directions first (faster)
+exact_components: 2   # components given the full exact_dim solve after that screen
 refine_steps: 0       # autograd steps on the full eq. (2) objective after EM
 refine_lr: 0.01
 closed_form: true     # false = autograd-only MAP (ablation; needs refine_steps > 0)
@@ -21,6 +23,8 @@ ground_contact: true
 fix_sliding: true     # also remove planted feet's sliding in the ground plane
 contact_smooth: 0.05  # s: smoothness time scale of the depth-slip correction
 slide_smooth: 0.05    # s: smoothness time scale of the sliding correction
+lock_feet: true       # pin planted feet to their contact position (knees re-solved by two-bone IK)
+lock_blend: 3         # frames the foot locking fades in and out over
 adapt_proportions: true   # match the 2D source's bone proportions to the prior's, and back
 proportion_quantile: 0.95 # quantile of a bone's 2D length taken as its full length
 proportion_tolerance: 0.03 # relative mismatch left alone (only the excess is corrected)

@@ -145,10 +145,13 @@ def _ground_contact(joints: torch.Tensor, fps: float, cfg: ReconstructConfig):
     the sliding of planted feet."""
     from ..camera import world_to_camera
     from .contact import detect_contacts, remove_slip
+    from .footlock import lock_feet
 
     up = world_to_camera(torch.zeros((), dtype=joints.dtype), cfg.pitch, cfg.roll) @ torch.tensor(
         [0.0, 1.0, 0.0], dtype=joints.dtype)
     contacts = detect_contacts(joints, fps, up=up)
     fixed = remove_slip(joints, contacts, fps, up=up, smooth=cfg.contact_smooth, fix_sliding=cfg.fix_sliding,
-                        slide_smooth=cfg.slide_smooth, slide_ridge=0.0)
-    return fixed.joints.to(joints.dtype), contacts
+                        slide_smooth=cfg.slide_smooth, slide_ridge=0.0).joints
+    if cfg.lock_feet:
+        fixed = lock_feet(fixed, contacts, fps, up=up, blend=cfg.lock_blend)
+    return fixed.to(joints.dtype), contacts

@@ -28,6 +28,10 @@ class ReconstructConfig:
         exact_dim: leading directions of the prior's global covariance in which the final
             E-step uses each component's dense covariance.
         exact_iters: camera and weight updates after exact E-steps, before the final one.
+        exact_screen_dim: when > 0, the ``top_components`` are first ranked by an exact E-step in
+            this many leading directions (cheap: its cost grows with the cube), and only the best
+            ``exact_components`` get the full ``exact_dim`` solve.
+        exact_components: components per hypothesis given the full solve after that screen.
         refine_steps: autograd (Adam) steps on the full objective, batched over snippets.
         refine_lr: step size of that refinement.
         closed_form: use the closed-form E/M step; ``False`` is autograd-only MAP (ablation).
@@ -38,6 +42,10 @@ class ReconstructConfig:
             ground plane by a smooth translation (it moves the body in the image by a little).
         contact_smooth: seconds: time scale of the smoothness of the depth-slip correction.
         slide_smooth: seconds: time scale of the smoothness of the sliding correction.
+        lock_feet: with ``ground_contact``, pin each planted foot to its contact run's mean
+            ground-plane position, re-solving the knee (:mod:`~motionprior.reconstruct.footlock`):
+            it removes the feet's own jitter, which a rigid correction cannot.
+        lock_blend: frames over which the foot locking fades in and out around a contact.
         adapt_proportions: match the 2D source's bone proportions to the prior's before the lift
             and give them back to the 3D after it (:mod:`~motionprior.reconstruct.proportions`),
             for detectors, trackers and rigs that place joints differently from the mocap.
@@ -62,6 +70,8 @@ class ReconstructConfig:
     top_components: int = 8
     exact_dim: int = 150
     exact_iters: int = 1
+    exact_screen_dim: int = 0
+    exact_components: int = 2
     refine_steps: int = 0
     refine_lr: float = 0.01
     closed_form: bool = True
@@ -71,6 +81,8 @@ class ReconstructConfig:
     fix_sliding: bool = True
     contact_smooth: float = 0.05
     slide_smooth: float = 0.05
+    lock_feet: bool = True
+    lock_blend: int = 3
     adapt_proportions: bool = True
     proportion_quantile: float = 0.95
     proportion_tolerance: float = 0.03
@@ -92,9 +104,13 @@ class ReconstructConfig:
             (self.top_components >= 1, f"top_components must be >= 1; got {self.top_components!r}"),
             (self.exact_iters >= 0, f"exact_iters must be >= 0; got {self.exact_iters!r}"),
             (self.exact_dim >= 1, f"exact_dim must be >= 1; got {self.exact_dim!r}"),
+            (self.exact_screen_dim >= 0, f"exact_screen_dim must be >= 0 (0 = off); got {self.exact_screen_dim!r}"),
+            (self.exact_components >= 1, f"exact_components must be >= 1; got {self.exact_components!r}"),
             (self.contact_smooth > 0 and self.slide_smooth >= 0,
              f"contact_smooth must be > 0 and slide_smooth >= 0 seconds; got {self.contact_smooth!r}, "
              f"{self.slide_smooth!r}"),
+            (isinstance(self.lock_blend, int) and not isinstance(self.lock_blend, bool) and self.lock_blend >= 0,
+             f"lock_blend must be an int >= 0 frames; got {self.lock_blend!r}"),
             (0.5 <= self.proportion_quantile <= 1.0,
              f"proportion_quantile must be in [0.5, 1]; got {self.proportion_quantile!r}"),
             (self.proportion_tolerance >= 0, f"proportion_tolerance must be >= 0; got {self.proportion_tolerance!r}"),

@@ -150,7 +150,9 @@ def exact_posteriors(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor,
     zmu = (z @ pt.means.reshape(pt.means.shape[0], 3 * P).T)[rows_b, comps]          # (B, C)
     yy = (yt * (y - offset.to(dt)[:, None])).sum((1, 2))                            # sum w |y - v|^2
     inv = 1.0 / sigma ** 2
-    Xi = st.precision[comps] + (inv * s[:, None, None, None] ** 2) * img[:, None]   # (B, C, d, d)
+    d = img.shape[-1]
+    Xi = st.precision.index_select(0, comps.flatten()).view(*comps.shape, d, d)     # (B, C, d, d)
+    Xi += ((inv * s[:, None, None] ** 2) * img)[:, None]                             # in place: Xi is big
     b = inv * s[:, None, None] * (Ez[:, None] - s[:, None, None] * Emu)             # (B, C, d)
     quad = inv * (yy[:, None] - 2 * s[:, None] * zmu + s[:, None] ** 2 * mumu)
     L = torch.linalg.cholesky(Xi)

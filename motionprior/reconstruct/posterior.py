@@ -59,6 +59,18 @@ class PriorTensors:
                    prior.noise_var.to(dtype), blocks, G.reshape(P, 3, P, 3))
 
 
+def component_snippets(pt: PriorTensors, comp: torch.Tensor, coeff: torch.Tensor) -> torch.Tensor:
+    """Snippets ``mu_j + M_j a``: ``comp (B,)``, ``coeff (B, r)`` -> ``(B, P, 3)`` metres; one
+    product per component present (never gathering ``(B, P, 3, r)`` bases)."""
+    K, P, _, R = pt.basis.shape
+    out = pt.means[comp].clone()
+    flat = out.view(len(comp), 3 * P)
+    for j in comp.unique().tolist():
+        idx = (comp == j).nonzero().flatten()
+        flat[idx] += coeff[idx] @ pt.basis[j].reshape(3 * P, R).T
+    return out
+
+
 def flagged_points(flag: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """The flagged points of every row that has any, padded to the longest list.
 
@@ -81,25 +93,50 @@ class PriorMoments:
     """Sums over points of products of the prior's per-point tensors, for the fast E-step.
 
     Attributes:
-        MM: ``(K, 3, 3, r, r)`` ``sum_p M_pk M_pl^T``.
-        MMdiag: ``(K, 3, 3, r)`` its diagonal over ``r``.
-        Mmu: ``(K, 3, 3, r)`` ``sum_p M_pk mu_pl``.
-        mumu: ``(K, 3, 3)`` ``sum_p mu_pk mu_pl``.
-        G: ``(3, 3)`` ``sum_p G_pp``.
+        MM: ``(9, K, r, r)`` ``sum_p M_pk M_pl^T`` for the 9 pairs ``(k, l)`` of coordinates.
+        Mmu: ``(9, K, r)`` ``sum_p M_pk mu_pl``.
+        mumu: ``(K, 9)`` ``sum_p mu_pk mu_pl``.
+        basis: ``(3 P, K, r)`` the bases laid out for one product with all of them.
+        means: ``(3 P, K)`` likewise the means.
+        leftover: ``(r + 1, P, K * 9)``: entry ``r0`` is every point's 3x3 covariance that a solve
+            in the leading ``r0`` directions leaves out, ``sigma_j^2 (G_pp - sum_r M_pr M_pr^T)
+            + sum_{r >= r0} lambda_jr M_pr M_pr^T`` (m^2).
     """
 
     MM: torch.Tensor
-    MMdiag: torch.Tensor
     Mmu: torch.Tensor
     mumu: torch.Tensor
-    G: torch.Tensor
+    leftover: torch.Tensor
+    basis: torch.Tensor
+    means: torch.Tensor
 
     @classmethod
     def from_tensors(cls, pt: PriorTensors) -> "PriorMoments":
         M, mu = pt.basis, pt.means
-        MM = torch.einsum("jpkr,jpls->jklrs", M, M)
-        return cls(MM, torch.diagonal(MM, dim1=-2, dim2=-1).contiguous(), torch.einsum("jpkr,jpl->jklr", M, mu),
-                   torch.einsum("jpk,jpl->jkl", mu, mu), pt.point_cov.sum(0))
+        K, P, _, R = M.shape
+        MM = torch.einsum("jpkr,jpls->kljrs", M, M).reshape(9, K, R, R).contiguous()
+        outer = torch.einsum("jpkr,jplr->pjklr", M, M)                                 # (P, K, 3, 3, R)
+        base = pt.noise_var[None, :, None, None] * (pt.point_cov[:, None] - outer.sum(-1))
+        weighted = outer * pt.variances[None, :, None, None, :]
+        tail = torch.cat([weighted.flip(-1).cumsum(-1).flip(-1), torch.zeros_like(weighted[..., :1])], -1)
+        leftover = (base[..., None] + tail).permute(4, 0, 1, 2, 3).reshape(R + 1, P, K * 9).contiguous()
+        return cls(MM, torch.einsum("jpkr,jpl->kljr", M, mu).reshape(9, K, R).contiguous(),
+                   torch.einsum("jpk,jpl->jkl", mu, mu).reshape(K, 9), leftover,
+                   M.permute(1, 2, 0, 3).reshape(3 * P, K, R).contiguous(), mu.permute(1, 2, 0).reshape(3 * P, K).contiguous())
+
+
+def _per_component(pf: torch.Tensor, table: torch.Tensor, comps: torch.Tensor) -> torch.Tensor:
+    """``pf (B, 9) . table[:, comps]``: ``(B, C, n)`` from ``table (9, K, n)``, one product per
+    component present (never materialising ``table[:, comps]``)."""
+    B, C = comps.shape
+    if C == table.shape[1] and bool((comps == torch.arange(C)).all()):
+        return (pf @ table.reshape(9, -1)).reshape(B, C, -1)
+    out = pf.new_empty(B * C, table.shape[-1])
+    flat = comps.flatten()
+    for j in flat.unique().tolist():
+        idx = (flat == j).nonzero().flatten()
+        out[idx] = pf[idx // C] @ table[:, j]
+    return out.reshape(B, C, -1)
 
 
 def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask: torch.Tensor,
@@ -120,57 +157,50 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
         ``(coeff (B, C, r), log_evidence (B, C), leftover (B, C))``, the leftover variance in
         pixels^2; coefficients beyond ``rank`` are 0.
     """
+    K, P = pt.means.shape[:2]
+    B = y.shape[0]
     if comps is None:
-        comps = torch.arange(pt.means.shape[0]).expand(y.shape[0], -1)
+        comps = torch.arange(K).expand(B, -1)
     dt = pt.means.dtype
     R = pt.variances.shape[1]
     r0 = R if rank is None else max(1, min(int(rank), R))
     y, m = y.to(dt), mask.to(dt)
     Pu = projection_matrix(theta.to(dt), torch.ones_like(scale, dtype=dt), pitch, roll)   # (B, 2, 3)
     s = scale.to(dt)
-    PtP = torch.einsum("bik,bil->bkl", Pu, Pu)                                           # (B, 3, 3)
+    pf = torch.einsum("bik,bil->bkl", Pu, Pu).reshape(B, 9)                              # PtP, (B, 9)
+    rows_b = torch.arange(B)[:, None]
+    # moments over the observed points: full moments minus the missing points' terms
+    MM = _per_component(pf, (mom.MM if r0 == R else mom.MM[..., :r0, :r0]).reshape(9, K, r0 * r0), comps)
+    MM = MM.reshape(B, -1, r0, r0)
+    Mmu = (pf @ mom.Mmu.reshape(9, K * R)).reshape(B, K, R)[rows_b, comps, :r0]
+    mumu = (pf @ mom.mumu.T)[rows_b, comps]                                              # (B, C)
     missing = ~mask
-    # moments over the observed points: full moments minus the missing points' terms;
-    # contract with every component's moments (cheap), then keep the asked-for ones
-    rows_b = torch.arange(y.shape[0])[:, None]
-    MMr = mom.MM if r0 == R else mom.MM[..., :r0, :r0]
-    MM = torch.einsum("bkl,jklrs->bjrs", PtP, MMr)[rows_b, comps]                         # (B, C, r0, r0)
-    diag = torch.einsum("bkl,jklr->bjr", PtP, mom.MMdiag)[rows_b, comps]                 # (B, C, R)
-    Mmu = torch.einsum("bkl,jklr->bjr", PtP, mom.Mmu[..., :r0])[rows_b, comps]
-    mumu = torch.einsum("bkl,jkl->bj", PtP, mom.mumu)[rows_b, comps]
-    gsum = torch.einsum("bkl,kl->b", PtP, mom.G)
     if missing.any():
         rows, order, valid = flagged_points(missing)
-        mw = valid.to(dt)                                                                      # (R, q)
         cr = comps[rows]                                                                       # (R, C)
-        Mq = pt.basis[cr[:, :, None], order[:, None, :]]                                       # (R, C, q, 3, r)
+        keep = valid.to(dt)[:, None, :, None]
+        Mq = pt.basis[..., :r0][cr[:, :, None], order[:, None, :]]                             # (R, C, q, 3, r0)
         muq = pt.means[cr[:, :, None], order[:, None, :]]                                      # (R, C, q, 3)
-        MPt = torch.einsum("bik,bjqkr->bjqir", Pu[rows], Mq)                                   # (R, C, q, 2, r)
-        muP = torch.einsum("bik,bjqk->bjqi", Pu[rows], muq)                                    # (R, C, q, 2)
-        MPw = MPt[..., :r0] * mw[:, None, :, None, None]
-        MM[rows] -= torch.einsum("bjqir,bjqis->bjrs", MPw, MPt[..., :r0])
-        diag[rows] -= torch.einsum("bjqir,bq,bjqir->bjr", MPt, mw, MPt)
-        Mmu[rows] -= torch.einsum("bjqir,bjqi->bjr", MPw, muP)
-        mumu[rows] -= torch.einsum("bjqi,bq,bjqi->bj", muP, mw, muP)
-        gsum[rows] -= torch.einsum("bik,bqkl,bil,bq->b", Pu[rows], pt.point_cov[order], Pu[rows], mw)
+        MPt = (torch.einsum("bik,bjqkr->bjqir", Pu[rows], Mq) * keep[..., None]).flatten(2, 3)  # (R, C, 2q, r0)
+        muP = (torch.einsum("bik,bjqk->bjqi", Pu[rows], muq) * keep).flatten(2, 3)               # (R, C, 2q)
+        MM[rows] -= MPt.transpose(-1, -2) @ MPt
+        Mmu[rows] -= (MPt.transpose(-1, -2) @ muP[..., None])[..., 0]
+        mumu[rows] -= (muP * muP).sum(-1)
     n_obs = 2.0 * m.sum(1)                                                               # (B,)
     yt = (y - offset.to(dt)[:, None]) * m[..., None]                                     # (B, P, 2)
     z = torch.einsum("bik,bpi->bpk", Pu, yt)                                             # (B, P, 3)
-    K, P = pt.means.shape[:2]
-    Mz = (z.reshape(-1, P * 3) @ pt.basis[..., :r0].permute(1, 2, 0, 3).reshape(P * 3, K * r0))
-    Mz = Mz.reshape(-1, K, r0)[rows_b, comps]                                            # (B, C, r0)
-    ymu = (z.reshape(-1, P * 3) @ pt.means.permute(1, 2, 0).reshape(P * 3, K))[rows_b, comps]
+    Mz = (z.reshape(-1, P * 3) @ mom.basis.reshape(P * 3, K * R)).reshape(-1, K, R)[rows_b, comps, :r0]
+    ymu = (z.reshape(-1, P * 3) @ mom.means)[rows_b, comps]
     yy = (yt * yt).sum((1, 2))                                                           # (B,)
-    # one leftover variance per (snippet, component): mean over observed coordinates, plus
-    # the directions left out of the solve
-    lam_all = pt.variances[comps]                                                         # (B, C, r)
-    left = pt.noise_var[comps] * (gsum[:, None] - diag.sum(-1))
-    if r0 < R:
-        left = left + (lam_all[..., r0:] * diag[..., r0:]).sum(-1)
+    # one leftover variance per (snippet, component): the observed points' share of what the
+    # rank-r0 solve leaves out, as a mean over observed coordinates
+    V = (m @ mom.leftover[r0]).reshape(B, K, 9)
+    left = (V * pf[:, None]).sum(-1)[rows_b, comps]
     left = (s[:, None] ** 2 * left / n_obs.clamp_min(1)[:, None]).clamp_min(0)
     prec = 1.0 / (sigma ** 2 + left)                                                     # (B, C)
-    lam = lam_all[..., :r0]
-    gram = prec[..., None, None] * s[:, None, None, None] ** 2 * MM + torch.diag_embed(1.0 / lam)
+    lam = pt.variances[comps][..., :r0]
+    gram = MM.mul_(prec[..., None, None] * s[:, None, None, None] ** 2)                  # in place: big
+    gram.diagonal(dim1=-2, dim2=-1).add_(1.0 / lam)
     h = prec[..., None] * s[:, None, None] * (Mz - s[:, None, None] * Mmu)
     quad = prec * (yy[:, None] - 2 * s[:, None] * ymu + s[:, None] ** 2 * mumu)
     chol = torch.linalg.cholesky(gram)

@@ -11,7 +11,7 @@ from ..camera import project
 from .camera_fit import fit_scale_offset, refine_yaw
 from .config import ReconstructConfig
 from .exact import SubspaceTensors, exact_posteriors, subspace_snippets
-from .posterior import PriorMoments, PriorTensors, moment_posteriors
+from .posterior import PriorMoments, PriorTensors, component_snippets, derived, moment_posteriors
 from .refine import refine_map
 from .robust import body_size, point_log_likelihood
 
@@ -49,28 +49,40 @@ def chunks(n: int, size: int):
         yield slice(s, min(n, s + size))
 
 
-def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk):
+def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, keep_chol=True, screen=None):
     """:func:`exact_posteriors` in chunks; keeps each element's best component.
 
-    Returns ``(log_post (B, C), snippet (B, P, 3), chol (B, d, d))``.
+    Small chunks keep the ``(chunk, C, d, d)`` precisions in cache (the solve is memory-bound).
+
+    With ``screen`` (:class:`SubspaceTensors` of fewer directions), the components are first
+    ranked in that subspace and only the best ``cfg.exact_components`` are solved in ``st``.
+
+    Returns ``(comps (B, C'), log_post (B, C'), snippet (B, P, 3), chol (B, d, d) or None)``.
     """
-    lp, snip, chol = [], [], []
-    for c in chunks(y.shape[0], chunk):
+    B, d = y.shape[0], st.E.shape[-1]
+    if screen is not None and comps.shape[1] > cfg.exact_components:
+        _, lp_screen, _, _ = _exact(pt, screen, comps, y, w, theta, scale, offset, cfg, 4 * chunk, keep_chol=False)
+        comps = comps.gather(1, lp_screen.topk(cfg.exact_components, dim=1).indices)
+    lp = torch.empty(comps.shape, dtype=pt.means.dtype)
+    snip = torch.empty(B, *pt.means.shape[1:], dtype=pt.means.dtype)
+    chol = torch.empty(B, d, d, dtype=pt.means.dtype) if keep_chol else None
+    for c in chunks(B, chunk):
         post = exact_posteriors(pt, st, comps[c], y[c], w[c], theta[c], scale[c], offset[c], cfg.sigma,
                                 cfg.pitch, cfg.roll)
         log_post = pt.log_weights[comps[c]] + post.log_evidence
         best = log_post.argmax(1)
         ar = torch.arange(len(best))
-        lp.append(log_post)
-        snip.append(subspace_snippets(pt, st, comps[c][ar, best], post.coeff[ar, best]))
-        chol.append(post.chol[ar, best])
-    return torch.cat(lp), torch.cat(snip), torch.cat(chol)
+        lp[c] = log_post
+        snip[c] = subspace_snippets(pt, st, comps[c][ar, best], post.coeff[ar, best])
+        if keep_chol:
+            chol[c] = post.chol[ar, best]
+    return comps, lp, snip, chol
 
 
 def _moments(pt, mom, comps, y, mask, theta, scale, offset, cfg, chunk, rank=None):
     """:func:`moment_posteriors` in chunks over the batch, concatenated."""
     parts = [moment_posteriors(pt, mom, y[c], mask[c], theta[c], scale[c], offset[c], cfg.sigma,
-                               cfg.pitch, cfg.roll, comps[c], rank) for c in chunks(y.shape[0], 8 * chunk)]
+                               cfg.pitch, cfg.roll, comps[c], rank) for c in chunks(y.shape[0], 16 * chunk)]
     return tuple(torch.cat([p[i] for p in parts]) for i in range(3))
 
 
@@ -127,7 +139,7 @@ def _distinct_best(theta: torch.Tensor, score: torch.Tensor, keep: int, min_gap:
 
 
 def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
-                   cfg: ReconstructConfig, chunk: int = 24, mom: PriorMoments | None = None,
+                   cfg: ReconstructConfig, chunk: int = 4, mom: PriorMoments | None = None,
                    st: SubspaceTensors | None = None) -> Hypotheses:
     """MAP snippets with their cameras for every window.
 
@@ -186,7 +198,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
             comps, log_post, coeff, left = (t[ar[:, None], top] for t in (comps, log_post, coeff, left))
         best = log_post.argmax(1)
         j = comps[ar, best]
-        x = pt.means[j] + torch.einsum("bpkr,br->bpk", pt.basis[j], coeff[ar, best])
+        x = component_snippets(pt, j, coeff[ar, best])
         extra = left[ar, best][:, None].expand(-1, P)
         theta, scale, offset = refine_yaw(x, yb, w if it else mb.to(dt), theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
@@ -201,14 +213,18 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
             ar = torch.arange(N * H)
     cfg = final_cfg
     comps = comps.gather(1, log_post.topk(min(cfg.top_components, comps.shape[1]), dim=1).indices)
+    screen = None
+    if 0 < cfg.exact_screen_dim < st.E.shape[-1]:
+        screen = derived(prior, ("subspace", cfg.exact_screen_dim),
+                         lambda p: SubspaceTensors.from_tensors(p, cfg.exact_screen_dim))
     # exact EM: the dense-covariance E-step, then the camera and the weights again
     for _ in range(cfg.exact_iters):
-        _, x, _ = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk)
+        _, _, x, _ = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, keep_chol=False, screen=screen)
         theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
         if cfg.robust:
             w = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)[1]
-    log_post, x, chol = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk)
+    comps, log_post, x, chol = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=screen)
     best = log_post.argmax(1)
     comp = comps[ar, best]
     resid = yb - project(x, theta, scale, offset, cfg.pitch, cfg.roll)

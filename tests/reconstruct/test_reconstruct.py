@@ -297,3 +297,69 @@ def test_prior_tensors_are_cached_until_the_prior_changes(synth):
         prior.means.add_(1.0)
     b, _ = prior_tensors(prior)
     assert b is not a and not torch.equal(b.means, a.means)
+
+
+def test_leftover_variance_equals_a_per_point_sum(synth):
+    from motionprior.camera import projection_matrix
+    from motionprior.reconstruct.posterior import PriorMoments, moment_posteriors
+
+    prior, x, _ = synth
+    pt = PriorTensors.from_prior(prior)
+    X = x[:2].double().reshape(2, 220, 3)
+    th, s, v = torch.tensor([0.4, 2.5], dtype=F64), torch.tensor([120.0, 90.0], dtype=F64), torch.zeros(2, 2, dtype=F64)
+    y = project(X, th, s, v)
+    mask = torch.ones(2, 220, dtype=torch.bool)
+    mask[1, 40:90] = False
+    comps = torch.tensor([[0, 5], [7, 2]])
+    for r0 in (4, prior.rank):
+        _, _, left = moment_posteriors(pt, PriorMoments.from_tensors(pt), y, mask, th, s, v, 2.0,
+                                       comps=comps, rank=r0)
+        for b in range(2):
+            Pu = projection_matrix(th[b], torch.tensor(1.0, dtype=F64))
+            for c in range(2):
+                j = int(comps[b, c])
+                M = pt.basis[j]                                                    # (P, 3, r)
+                cov = pt.noise_var[j] * (pt.point_cov - torch.einsum("pkr,plr->pkl", M, M))
+                cov = cov + torch.einsum("pkr,plr,r->pkl", M[..., r0:], M[..., r0:], pt.variances[j, r0:])
+                ref = sum(torch.trace(Pu @ cov[p] @ Pu.T) for p in range(220) if mask[b, p])
+                ref = s[b] ** 2 * ref / (2 * mask[b].sum())
+                torch.testing.assert_close(left[b, c], ref.clamp_min(0), rtol=1e-9, atol=1e-9)
+
+
+def test_component_snippets_equal_mean_plus_basis_times_coefficients(synth):
+    from motionprior.reconstruct.posterior import component_snippets
+
+    pt = PriorTensors.from_prior(synth[0])
+    g = torch.Generator().manual_seed(3)
+    comp = torch.tensor([3, 0, 3, 7, 1])
+    coeff = torch.randn(5, pt.basis.shape[-1], generator=g, dtype=F64)
+    ref = pt.means[comp] + torch.einsum("bpkr,br->bpk", pt.basis[comp], coeff)
+    torch.testing.assert_close(component_snippets(pt, comp, coeff), ref)
+
+
+def test_exact_screen_solves_the_screens_best_components_in_full(synth):
+    from motionprior.reconstruct.solver import _exact
+
+    prior, x, _ = synth
+    pt = PriorTensors.from_prior(prior)
+    st, small = SubspaceTensors.from_tensors(pt, 60), SubspaceTensors.from_tensors(pt, 12)
+    X = x[[5, 40, 90]].double().reshape(3, 220, 3)
+    th, s = torch.tensor([1.1, 0.2, 3.0], dtype=F64), torch.tensor([150.0, 90.0, 200.0], dtype=F64)
+    v = torch.tensor([[320.0, 240.0]] * 3, dtype=F64)
+    y = project(X, th, s, v)
+    w = torch.ones(3, 220, dtype=F64)
+    w[2, :50] = 0.0
+    comps = torch.arange(8).expand(3, 8)
+    cfg = ReconstructConfig(exact_components=3)
+    kept, log_post, snip, chol = _exact(pt, st, comps, y, w, th, s, v, cfg, 2, screen=small)
+    screen = exact_posteriors(pt, small, comps, y, w, th, s, v, cfg.sigma)
+    ranked = (pt.log_weights[comps] + screen.log_evidence).topk(3, dim=1).indices
+    assert torch.equal(kept, ranked)
+    full = exact_posteriors(pt, st, kept, y, w, th, s, v, cfg.sigma)
+    torch.testing.assert_close(log_post, pt.log_weights[kept] + full.log_evidence)
+    best = log_post.argmax(1)
+    ar = torch.arange(3)
+    torch.testing.assert_close(snip, subspace_snippets(pt, st, kept[ar, best], full.coeff[ar, best]))
+    torch.testing.assert_close(chol, full.chol[ar, best])
+    with pytest.raises(MotionPriorError, match="exact_components"):
+        ReconstructConfig(exact_components=0)
