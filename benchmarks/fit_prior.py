@@ -18,7 +18,6 @@ import os
 import time
 from pathlib import Path
 
-import numpy as np
 import torch
 
 from motionprior.datasets import load_folder, split_by_subject

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from motionprior import JOINT_NAMES, LR_SWAP, Motion, MotionPriorError, make_snippets, mirror_snippets
+from motionprior import Motion, MotionPriorError, make_snippets, mirror_snippets
 from motionprior.skeleton import JOINT_INDEX
 from motionprior.snippets import canonicalize, snippet_joints
 

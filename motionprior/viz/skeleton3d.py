@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import MotionPriorError
 from ..skeleton import BONES, JOINT_INDEX, JOINT_NAMES, NUM_JOINTS
 from ..synth.rotations import rot_x, rot_y
-from .overlay import _LEFT, _MID, _RIGHT, _colour  # noqa: F401  (one palette for 2D and 3D)
+from .overlay import _colour  # one palette for 2D and 3D
 from .stick import fit_axes
 
 _BACKGROUND = (18, 20, 28)

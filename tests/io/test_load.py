@@ -1,11 +1,9 @@
 """load_motion over every real file, rig maps from YAML, overrides and reference frames."""
 
-import textwrap
-
 import numpy as np
 import pytest
 
-from motionprior import JOINT_NAMES, Motion, MotionPriorError, RIGID_BONES, RigError, load_motion
+from motionprior import JOINT_NAMES, MotionPriorError, RIGID_BONES, RigError, load_motion
 from motionprior.io import builtin_rigs, load_rig
 from motionprior.io.load import reference_pose_frames
 

@@ -1,7 +1,6 @@
 """A prior fit on generated motions prefers held-out generated motions to shuffled frames."""
 
 import numpy as np
-import torch
 
 from motionprior import Motion, PriorConfig, SnippetLayout, SnippetPrior, snippets_from_motions
 from motionprior.datasets import split_by_subject
