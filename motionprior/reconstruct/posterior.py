@@ -59,10 +59,16 @@ class PriorTensors:
                    prior.noise_var.to(dtype), blocks, G.reshape(P, 3, P, 3))
 
 
+#: Entries below which a gather of per-component tensors beats a loop over the components.
+_SMALL = 1 << 21
+
+
 def component_snippets(pt: PriorTensors, comp: torch.Tensor, coeff: torch.Tensor) -> torch.Tensor:
     """Snippets ``mu_j + M_j a``: ``comp (B,)``, ``coeff (B, r)`` -> ``(B, P, 3)`` metres; one
     product per component present (never gathering ``(B, P, 3, r)`` bases)."""
     K, P, _, R = pt.basis.shape
+    if len(comp) * 3 * P * R <= _SMALL:
+        return pt.means[comp] + torch.einsum("bpkr,br->bpk", pt.basis[comp], coeff)
     out = pt.means[comp].clone()
     flat = out.view(len(comp), 3 * P)
     for j in comp.unique().tolist():
@@ -129,8 +135,11 @@ def _per_component(pf: torch.Tensor, table: torch.Tensor, comps: torch.Tensor) -
     """``pf (B, 9) . table[:, comps]``: ``(B, C, n)`` from ``table (9, K, n)``, one product per
     component present (never materialising ``table[:, comps]``)."""
     B, C = comps.shape
-    if C == table.shape[1] and bool((comps == torch.arange(C)).all()):
+    K, n = table.shape[1:]
+    if C == K and bool((comps == torch.arange(C)).all()):
         return (pf @ table.reshape(9, -1)).reshape(B, C, -1)
+    if B * K * n <= _SMALL:  # a small batch: one product for all components is cheaper than a loop
+        return (pf @ table.reshape(9, -1)).reshape(B, K, n)[torch.arange(B)[:, None], comps]
     out = pf.new_empty(B * C, table.shape[-1])
     flat = comps.flatten()
     for j in flat.unique().tolist():

@@ -299,9 +299,13 @@ def test_prior_tensors_are_cached_until_the_prior_changes(synth):
     assert b is not a and not torch.equal(b.means, a.means)
 
 
-def test_leftover_variance_equals_a_per_point_sum(synth):
+@pytest.mark.parametrize("small", [1 << 21, 0])  # a small batch's gather, and the per-component loop
+def test_leftover_variance_equals_a_per_point_sum(synth, monkeypatch, small):
     from motionprior.camera import projection_matrix
+    from motionprior.reconstruct import posterior
     from motionprior.reconstruct.posterior import PriorMoments, moment_posteriors
+
+    monkeypatch.setattr(posterior, "_SMALL", small)
 
     prior, x, _ = synth
     pt = PriorTensors.from_prior(prior)
@@ -311,9 +315,13 @@ def test_leftover_variance_equals_a_per_point_sum(synth):
     mask = torch.ones(2, 220, dtype=torch.bool)
     mask[1, 40:90] = False
     comps = torch.tensor([[0, 5], [7, 2]])
+    mom = PriorMoments.from_tensors(pt)
     for r0 in (4, prior.rank):
-        _, _, left = moment_posteriors(pt, PriorMoments.from_tensors(pt), y, mask, th, s, v, 2.0,
-                                       comps=comps, rank=r0)
+        coeff, log_ev, left = moment_posteriors(pt, mom, y, mask, th, s, v, 2.0, comps=comps, rank=r0)
+        every = moment_posteriors(pt, mom, y, mask, th, s, v, 2.0, rank=r0)  # all components
+        rows = torch.arange(2)[:, None]
+        for mine, theirs in zip((coeff, log_ev, left), every):
+            torch.testing.assert_close(mine, theirs[rows, comps])
         for b in range(2):
             Pu = projection_matrix(th[b], torch.tensor(1.0, dtype=F64))
             for c in range(2):
@@ -326,8 +334,12 @@ def test_leftover_variance_equals_a_per_point_sum(synth):
                 torch.testing.assert_close(left[b, c], ref.clamp_min(0), rtol=1e-9, atol=1e-9)
 
 
-def test_component_snippets_equal_mean_plus_basis_times_coefficients(synth):
+@pytest.mark.parametrize("small", [1 << 21, 0])
+def test_component_snippets_equal_mean_plus_basis_times_coefficients(synth, monkeypatch, small):
+    from motionprior.reconstruct import posterior
     from motionprior.reconstruct.posterior import component_snippets
+
+    monkeypatch.setattr(posterior, "_SMALL", small)
 
     pt = PriorTensors.from_prior(synth[0])
     g = torch.Generator().manual_seed(3)
