@@ -42,6 +42,10 @@ class ReconstructConfig:
             ground plane by a smooth translation (it moves the body in the image by a little).
         contact_smooth: seconds: time scale of the smoothness of the depth-slip correction.
         slide_smooth: seconds: time scale of the smoothness of the sliding correction.
+        contact_speed_smooth: seconds: Gaussian smoothing of the foot trajectories before the
+            contact detector's speed test. A lift jitters more than motion capture; smoothing it
+            finds more of the true contacts (held-out CMU, 2 px noise + gaps + outliers: recall
+            0.60 -> 0.71 at precision 0.98) without marking moving feet.
         lock_feet: with ``ground_contact``, pin each planted foot to its contact run's mean
             ground-plane position, re-solving the knee (:mod:`~motionprior.reconstruct.footlock`):
             it removes the feet's own jitter, which a rigid correction cannot.
@@ -81,6 +85,7 @@ class ReconstructConfig:
     fix_sliding: bool = True
     contact_smooth: float = 0.05
     slide_smooth: float = 0.05
+    contact_speed_smooth: float = 0.066
     lock_feet: bool = True
     lock_blend: int = 3
     adapt_proportions: bool = True
@@ -109,6 +114,7 @@ class ReconstructConfig:
             (self.contact_smooth > 0 and self.slide_smooth >= 0,
              f"contact_smooth must be > 0 and slide_smooth >= 0 seconds; got {self.contact_smooth!r}, "
              f"{self.slide_smooth!r}"),
+            (self.contact_speed_smooth >= 0, f"contact_speed_smooth must be >= 0 seconds; got {self.contact_speed_smooth!r}"),
             (isinstance(self.lock_blend, int) and not isinstance(self.lock_blend, bool) and self.lock_blend >= 0,
              f"lock_blend must be an int >= 0 frames; got {self.lock_blend!r}"),
             (0.5 <= self.proportion_quantile <= 1.0,

@@ -58,3 +58,12 @@ def test_bad_blend_raises(blend):
     x = _noisy_idle(T=12)
     with pytest.raises(MotionPriorError, match="blend"):
         lock_feet(x, torch.ones(12, 2, dtype=torch.bool), 30.0, blend=blend)
+
+
+def test_reconstruct_config_checks_the_contact_and_locking_options():
+    from motionprior.reconstruct import ReconstructConfig
+
+    with pytest.raises(MotionPriorError, match="contact_speed_smooth"):
+        ReconstructConfig(contact_speed_smooth=-0.1)
+    with pytest.raises(MotionPriorError, match="lock_blend"):
+        ReconstructConfig(lock_blend=2.5)
