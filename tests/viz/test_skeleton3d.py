@@ -12,7 +12,8 @@ from motionprior.skeleton import JOINT_INDEX as J
 from motionprior.skeleton import NUM_JOINTS
 from motionprior.synth import generate_motion
 from motionprior.viz import draw_skeleton_3d, project_view, save_figure, summary_figure, turntable_video
-from motionprior.viz.skeleton3d import _BACKGROUND, _LEFT, _RIGHT
+from motionprior.viz.overlay import _LEFT, _RIGHT
+from motionprior.viz.skeleton3d import _BACKGROUND
 
 SIZE = (120, 160)
 
