@@ -4,8 +4,8 @@
 
 Without ``--prior`` a prior (K = 32) is fitted on the built-in synthetic motions first. The
 sequence is a held-out synthetic walk rendered at a random yaw; rows: clean 2D and 20 % of the
-points missing in runs (default settings, then with the faster ``exact_screen_dim=50``), then the scaling with T and with the number of components, then the
-per-snippet solver against the autograd-only MAP (``--autograd-steps``) on one objective: eq. (2)
+points missing in runs (default settings, then with the faster ``exact_screen_dim=50``), then
+the scaling with T and with the number of components, then the per-snippet solver against the autograd-only MAP (``--autograd-steps``) on one objective: eq. (2)
 (robust log-likelihood plus the mixture's log-density) at each window's best snippet, summed.
 """
 

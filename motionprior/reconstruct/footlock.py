@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import torch
 
+from ..errors import MotionPriorError
 from ..skeleton import JOINT_INDEX
 from .contact import LEVEL_UP, _check_contacts, _check_fps, _check_joints, _check_up, _ground_basis, _runs
 
@@ -102,8 +103,6 @@ def lock_feet(joints3d, contacts, fps: float, up=LEVEL_UP, *, blend: int = 3) ->
     u = _check_up(up)
     c = _check_contacts(contacts, j.shape[0])
     if isinstance(blend, bool) or not isinstance(blend, int) or blend < 0:
-        from ..errors import MotionPriorError
-
         raise MotionPriorError(f"blend must be an int >= 0 frames; got {blend!r}")
     x = j.detach().to(torch.float64).cpu().clone()
     basis = _ground_basis(u)  # (2, 3)

@@ -63,6 +63,12 @@ class PriorTensors:
 _SMALL = 1 << 21
 
 
+def _component_groups(comp: torch.Tensor):
+    """``(j, idx)`` for every component ``j`` in the 1-D ``comp``: the positions holding it."""
+    for j in comp.unique().tolist():
+        yield j, (comp == j).nonzero().flatten()
+
+
 def component_snippets(pt: PriorTensors, comp: torch.Tensor, coeff: torch.Tensor) -> torch.Tensor:
     """Snippets ``mu_j + M_j a``: ``comp (B,)``, ``coeff (B, r)`` -> ``(B, P, 3)`` metres; one
     product per component present (never gathering ``(B, P, 3, r)`` bases)."""
@@ -71,8 +77,7 @@ def component_snippets(pt: PriorTensors, comp: torch.Tensor, coeff: torch.Tensor
         return pt.means[comp] + torch.einsum("bpkr,br->bpk", pt.basis[comp], coeff)
     out = pt.means[comp].clone()
     flat = out.view(len(comp), 3 * P)
-    for j in comp.unique().tolist():
-        idx = (comp == j).nonzero().flatten()
+    for j, idx in _component_groups(comp):
         flat[idx] += coeff[idx] @ pt.basis[j].reshape(3 * P, R).T
     return out
 
@@ -102,11 +107,11 @@ class PriorMoments:
         MM: ``(9, K, r, r)`` ``sum_p M_pk M_pl^T`` for the 9 pairs ``(k, l)`` of coordinates.
         Mmu: ``(9, K, r)`` ``sum_p M_pk mu_pl``.
         mumu: ``(K, 9)`` ``sum_p mu_pk mu_pl``.
-        basis: ``(3 P, K, r)`` the bases laid out for one product with all of them.
-        means: ``(3 P, K)`` likewise the means.
         leftover: ``(r + 1, P, K * 9)``: entry ``r0`` is every point's 3x3 covariance that a solve
             in the leading ``r0`` directions leaves out, ``sigma_j^2 (G_pp - sum_r M_pr M_pr^T)
             + sum_{r >= r0} lambda_jr M_pr M_pr^T`` (m^2).
+        basis: ``(3 P, K, r)`` the bases laid out for one product with all of them.
+        means: ``(3 P, K)`` likewise the means.
     """
 
     MM: torch.Tensor
@@ -140,10 +145,8 @@ def _per_component(pf: torch.Tensor, table: torch.Tensor, comps: torch.Tensor) -
         return (pf @ table.reshape(9, -1)).reshape(B, C, -1)
     if B * K * n <= _SMALL:  # a small batch: one product for all components is cheaper than a loop
         return (pf @ table.reshape(9, -1)).reshape(B, K, n)[torch.arange(B)[:, None], comps]
-    out = pf.new_empty(B * C, table.shape[-1])
-    flat = comps.flatten()
-    for j in flat.unique().tolist():
-        idx = (flat == j).nonzero().flatten()
+    out = pf.new_empty(B * C, n)
+    for j, idx in _component_groups(comps.flatten()):
         out[idx] = pf[idx // C] @ table[:, j]
     return out.reshape(B, C, -1)
 

@@ -11,7 +11,7 @@ from ..camera import project
 from .camera_fit import fit_scale_offset, refine_yaw
 from .config import ReconstructConfig
 from .exact import SubspaceTensors, exact_posteriors, subspace_snippets
-from .posterior import PriorMoments, PriorTensors, component_snippets, derived, moment_posteriors
+from .posterior import PriorMoments, PriorTensors, component_snippets, moment_posteriors, prior_tensors
 from .refine import refine_map
 from .robust import body_size, point_log_likelihood
 
@@ -49,20 +49,29 @@ def chunks(n: int, size: int):
         yield slice(s, min(n, s + size))
 
 
+def _screen(pt, screen, comps, y, w, theta, scale, offset, cfg, chunk):
+    """The ``cfg.exact_components`` best of ``comps (B, C)`` by the exact E-step in the fewer
+    directions of ``screen`` (:class:`SubspaceTensors`)."""
+    lp = torch.cat([pt.log_weights[comps[c]] + exact_posteriors(
+        pt, screen, comps[c], y[c], w[c], theta[c], scale[c], offset[c], cfg.sigma, cfg.pitch, cfg.roll).log_evidence
+        for c in chunks(y.shape[0], chunk)])
+    return comps.gather(1, lp.topk(cfg.exact_components, dim=1).indices)
+
+
 def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, keep_chol=True, screen=None):
     """:func:`exact_posteriors` in chunks; keeps each element's best component.
 
     Small chunks keep the ``(chunk, C, d, d)`` precisions in cache (the solve is memory-bound).
 
     With ``screen`` (:class:`SubspaceTensors` of fewer directions), the components are first
-    ranked in that subspace and only the best ``cfg.exact_components`` are solved in ``st``.
+    ranked in that subspace (:func:`_screen`) and only the best ``cfg.exact_components`` are
+    solved in ``st``.
 
     Returns ``(comps (B, C'), log_post (B, C'), snippet (B, P, 3), chol (B, d, d) or None)``.
     """
     B, d = y.shape[0], st.E.shape[-1]
     if screen is not None and comps.shape[1] > cfg.exact_components:
-        _, lp_screen, _, _ = _exact(pt, screen, comps, y, w, theta, scale, offset, cfg, 4 * chunk, keep_chol=False)
-        comps = comps.gather(1, lp_screen.topk(cfg.exact_components, dim=1).indices)
+        comps = _screen(pt, screen, comps, y, w, theta, scale, offset, cfg, 4 * chunk)
     lp = torch.empty(comps.shape, dtype=pt.means.dtype)
     snip = torch.empty(B, *pt.means.shape[1:], dtype=pt.means.dtype)
     chol = torch.empty(B, d, d, dtype=pt.means.dtype) if keep_chol else None
@@ -215,8 +224,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     comps = comps.gather(1, log_post.topk(min(cfg.top_components, comps.shape[1]), dim=1).indices)
     screen = None
     if 0 < cfg.exact_screen_dim < st.E.shape[-1]:
-        screen = derived(prior, ("subspace", cfg.exact_screen_dim),
-                         lambda p: SubspaceTensors.from_tensors(p, cfg.exact_screen_dim))
+        screen = prior_tensors(prior, cfg.exact_screen_dim)[2]
     # exact EM: the dense-covariance E-step, then the camera and the weights again
     for _ in range(cfg.exact_iters):
         _, _, x, _ = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, keep_chol=False, screen=screen)
