@@ -3,6 +3,7 @@ sigma: 2.0            # px: inlier noise of a 2D point
 outlier_rate: 0.05    # prior probability that a point is an outlier
 outlier_sigma: 1.0    # std of the outlier density, in 2D body sizes
 robust: true
+outlier_screen: 0.1   # body sizes from a point's running-median track that start the EM at weight 0 (0 = off)
 stride: 2             # frames between snippet starts (< 11 blends overlapping snippets)
 num_yaw_starts: 8     # multi-start yaw search
 em_iters: 3

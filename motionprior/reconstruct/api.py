@@ -11,6 +11,7 @@ from ..errors import MotionPriorError
 from ..skeleton import JOINT_NAMES, NUM_JOINTS
 from .config import ReconstructConfig
 from .exact import exact_point_variance
+from .outliers import temporal_outliers
 from .posterior import derived, prior_tensors
 from .proportions import MIN_FRAMES, bone_factors, prior_bone_lengths, rescale_bones
 from .result import Reconstruction
@@ -95,16 +96,24 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
         pts = torch.cat([pts, torch.full((T_pad - T, NUM_JOINTS, 2), float("nan"), dtype=pts.dtype)])
         mask = torch.cat([mask, torch.zeros(T_pad - T, NUM_JOINTS, dtype=torch.bool)])
     pt, mom, st = prior_tensors(prior, cfg.exact_dim)
+    screened = mask
+    if cfg.robust and cfg.outlier_screen > 0:
+        screened = mask & ~temporal_outliers(pts, mask, cfg.outlier_screen)
     factors = torch.ones(NUM_JOINTS, dtype=torch.float64)
     adapt = cfg.adapt_proportions and T >= MIN_FRAMES
     if adapt:
-        factors, ref = bone_factors(pts, mask, derived(prior, "bone_lengths", prior_bone_lengths), quantile=cfg.proportion_quantile,
+        factors, ref = bone_factors(pts, screened, derived(prior, "bone_lengths", prior_bone_lengths), quantile=cfg.proportion_quantile,
                                     max_factor=cfg.max_bone_factor, tolerance=cfg.proportion_tolerance,
                                     noise=cfg.sigma)
-        seen = torch.where(mask[..., None], pts, torch.full_like(pts, float("nan")))
-        pts = rescale_bones(seen, 1.0 / factors, ref)
+        nan = torch.full_like(pts, float("nan"))
+        scaled = rescale_bones(torch.where(screened[..., None], pts, nan), 1.0 / factors, ref)
+        if screened is not mask:  # a suspect point must not drag its children: they hang from a sound ancestor
+            suspect = (mask & ~screened)[..., None]
+            scaled = torch.where(suspect, rescale_bones(torch.where(mask[..., None], pts, nan), 1.0 / factors, ref), scaled)
+        pts = scaled
     starts, y, m = cut_windows(pts, mask, L, cfg.stride)
-    hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom, st=st)
+    w0 = None if screened is mask else cut_windows(pts, screened, L, cfg.stride)[2]
+    hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom, st=st, weights0=w0)
     N, H = hyp.theta.shape
     snip = hyp.snippet.reshape(N, H, L, NUM_JOINTS, 3)
     cam = camera_points(snip, hyp.theta, hyp.scale, hyp.offset, cfg.pitch, cfg.roll)

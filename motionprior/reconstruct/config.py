@@ -17,6 +17,9 @@ class ReconstructConfig:
         outlier_rate: prior probability that a point is an outlier (the second noise process).
         outlier_sigma: std of the broad outlier density, in units of the 2D body size.
         robust: use the outlier process; ``False`` treats every point as an inlier.
+        outlier_screen: with ``robust``, points farther than this many body sizes from the
+            running median of their own track start the EM with weight 0
+            (:mod:`~motionprior.reconstruct.outliers`); 0 turns the screen off.
         stride: frames between the starts of consecutive snippets (< the snippet length blends).
         num_yaw_starts: starting yaws of the multi-start search (evenly spaced over 360 deg).
         em_iters: EM iterations (closed-form posterior, camera update, inlier weights).
@@ -65,6 +68,7 @@ class ReconstructConfig:
     outlier_rate: float = 0.05
     outlier_sigma: float = 1.0
     robust: bool = True
+    outlier_screen: float = 0.1
     stride: int = 2
     num_yaw_starts: int = 8
     em_iters: int = 3
@@ -100,6 +104,7 @@ class ReconstructConfig:
             (self.sigma > 0, f"sigma must be > 0 pixels; got {self.sigma!r}"),
             (0.0 <= self.outlier_rate < 1.0, f"outlier_rate must be in [0, 1); got {self.outlier_rate!r}"),
             (self.outlier_sigma > 0, f"outlier_sigma must be > 0; got {self.outlier_sigma!r}"),
+            (self.outlier_screen >= 0, f"outlier_screen must be >= 0 body sizes (0 = off); got {self.outlier_screen!r}"),
             (isinstance(self.stride, int) and self.stride >= 1, f"stride must be an int >= 1; got {self.stride!r}"),
             (self.num_yaw_starts >= 1, f"num_yaw_starts must be >= 1; got {self.num_yaw_starts!r}"),
             (self.em_iters >= 1, f"em_iters must be >= 1; got {self.em_iters!r}"),

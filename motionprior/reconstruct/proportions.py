@@ -17,12 +17,12 @@ Shapes: ``T`` frames, ``J = 20`` joints; bone ``b`` is joint ``b``'s link to its
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 import torch
 
 from ..skeleton import JOINT_NAMES, LR_SWAP, PARENTS
+from .outliers import running_median
 from .posterior import PriorTensors
 
 #: Bones whose 2D length sets the sequence's pixels per metre: long, and upright in most poses.
@@ -68,19 +68,6 @@ def prior_bone_lengths(pt: PriorTensors, num_joints: int = len(JOINT_NAMES)) -> 
     return (mean_sq + var).mean(1).sqrt()
 
 
-def _running_median(x: np.ndarray, width: int) -> np.ndarray:
-    """NaN-aware running median along axis 0 of ``(T, ...)``; NaN where under half the window is finite."""
-    T = x.shape[0]
-    half = width // 2
-    pad = np.concatenate([np.full((half,) + x.shape[1:], np.nan), x, np.full((half,) + x.shape[1:], np.nan)])
-    win = np.stack([pad[i:i + T] for i in range(width)])                      # (width, T, ...)
-    enough = np.isfinite(win).sum(0) > half
-    with warnings.catch_warnings():  # windows without a finite value are masked below
-        warnings.simplefilter("ignore", RuntimeWarning)
-        med = np.nanmedian(win, axis=0)
-    return np.where(enough, med, np.nan)
-
-
 def bone_factors(points2d: torch.Tensor, mask: torch.Tensor, ref_lengths: torch.Tensor, *,
                  quantile: float = 0.95, max_factor: float = 1.6, tolerance: float = 0.03,
                  noise: float = 0.0, min_frames: int = MIN_FRAMES, median_width: int = 5) -> tuple[torch.Tensor, torch.Tensor]:
@@ -122,7 +109,7 @@ def bone_factors(points2d: torch.Tensor, mask: torch.Tensor, ref_lengths: torch.
     par = np.array(_PARENT_OR_SELF)
     length = np.linalg.norm(pts - pts[:, par], axis=-1)                       # (T, J)
     length = np.where(ok & ok[:, par], length, np.nan)
-    length = _running_median(length, median_width) if median_width > 1 else length
+    length = running_median(length, median_width) if median_width > 1 else length
     def full_lengths(v_all):
         full, typical = np.full(J, np.nan), np.full(J, np.nan)
         for b in range(J):

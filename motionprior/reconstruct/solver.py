@@ -149,7 +149,7 @@ def _distinct_best(theta: torch.Tensor, score: torch.Tensor, keep: int, min_gap:
 
 def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
                    cfg: ReconstructConfig, chunk: int = 4, mom: PriorMoments | None = None,
-                   st: SubspaceTensors | None = None) -> Hypotheses:
+                   st: SubspaceTensors | None = None, weights0: torch.Tensor | None = None) -> Hypotheses:
     """MAP snippets with their cameras for every window.
 
     Multi-start EM: an all-component E-step at every start yaw (in each component's leading
@@ -164,6 +164,8 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
             :class:`~motionprior.reconstruct.exact.SubspaceTensors` (computed when ``None``).
         y: ``(N, P, 2)`` pixels; mask: ``(N, P)`` bool, observed points.
         cfg: options.
+        weights0: ``(N, P)`` inlier weights of the first E-step (``mask`` when ``None``), e.g.
+            without the points :func:`~motionprior.reconstruct.outliers.temporal_outliers` flags.
 
     Returns:
         :class:`Hypotheses` with ``cfg.keep_hypotheses`` per snippet.
@@ -179,8 +181,8 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     out_std = cfg.outlier_sigma * body_size(yb, mb)
     x0 = (pt.log_weights.exp()[:, None, None] * pt.means).sum(0).expand(N * H, P, 3)
     q0 = project(x0, theta, torch.ones_like(theta), torch.zeros(N * H, 2, dtype=dt), cfg.pitch, cfg.roll)
-    scale, offset = fit_scale_offset(q0, yb, mb.to(dt))
-    w = mb.to(dt)
+    w = mb.to(dt) if weights0 is None else weights0.to(dt).repeat_interleave(H, 0) * mb
+    scale, offset = fit_scale_offset(q0, yb, w)
     comps = torch.arange(K).expand(N * H, K)
     half = 0.4
     ar = torch.arange(N * H)
@@ -209,7 +211,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         j = comps[ar, best]
         x = component_snippets(pt, j, coeff[ar, best])
         extra = left[ar, best][:, None].expand(-1, P)
-        theta, scale, offset = refine_yaw(x, yb, w if it else mb.to(dt), theta, half, pitch=cfg.pitch, roll=cfg.roll)
+        theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
         _, p_in = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, extra)
         w = p_in if cfg.robust else mb.to(dt)
