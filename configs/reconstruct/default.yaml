@@ -19,7 +19,9 @@ refine_steps: 0       # autograd steps on the full eq. (2) objective after EM
 refine_lr: 0.01
 closed_form: true     # false = autograd-only MAP (ablation; needs refine_steps > 0)
 align_depth: true
-flip_weight: 200.0    # nats per m^2 of disagreement between overlapping snippets
+smooth_s: 0.0         # s: Gaussian smoothing of the stitched joints (0 = off): less jitter, a little less accuracy
+fix_bone_lengths: true  # hold every bone at its median length over the sequence
+flip_weight: 50.0     # nats per m^2 of disagreement between overlapping snippets
 ground_contact: true
 fix_sliding: true     # also remove planted feet's sliding in the ground plane
 contact_smooth: 0.05  # s: smoothness time scale of the depth-slip correction

@@ -10,6 +10,8 @@ import torch
 from ..errors import MotionPriorError
 from ..skeleton import JOINT_NAMES, NUM_JOINTS
 from .config import ReconstructConfig
+from .bones import fix_bone_lengths
+from .contact import gaussian_smooth
 from .exact import exact_point_variance
 from .outliers import temporal_outliers
 from .posterior import derived, prior_tensors
@@ -136,6 +138,10 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     joints = joints - torch.tensor([0.0, 0.0, float(joints[:, 0, 2].mean())], dtype=joints.dtype)
     if adapt:
         joints = rescale_bones(joints, factors, ref)
+    if cfg.smooth_s > 0:
+        joints = gaussian_smooth(joints, cfg.smooth_s * prior.layout.fps)
+    if cfg.fix_bone_lengths:
+        joints = fix_bone_lengths(joints[:T], joint_var[:T])
     contacts = None
     if cfg.ground_contact and T >= 3:
         joints, contacts = _ground_contact(joints[:T], prior.layout.fps, cfg)

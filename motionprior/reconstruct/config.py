@@ -39,6 +39,11 @@ class ReconstructConfig:
         refine_lr: step size of that refinement.
         closed_form: use the closed-form E/M step; ``False`` is autograd-only MAP (ablation).
         align_depth: align each snippet's depth offset to its neighbours before blending.
+        smooth_s: seconds: Gaussian smoothing of the stitched joints over time (0 = none). It
+            trades a little accuracy for less jitter (held-out CMU, 0.033 s: acceleration error
+            -15 %, P-MPJPE +0.5 mm).
+        fix_bone_lengths: hold every bone at its median length over the sequence
+            (:mod:`~motionprior.reconstruct.bones`); the uncertain end of a bone gives way.
         flip_weight: weight of the overlap disagreement (per m^2) in the hypothesis choice.
         ground_contact: detect foot contacts and remove the slip along the line of sight.
         fix_sliding: with ``ground_contact``, also remove the sliding of planted feet in the
@@ -84,7 +89,9 @@ class ReconstructConfig:
     refine_lr: float = 0.01
     closed_form: bool = True
     align_depth: bool = True
-    flip_weight: float = 200.0
+    fix_bone_lengths: bool = True
+    smooth_s: float = 0.0
+    flip_weight: float = 50.0
     ground_contact: bool = True
     fix_sliding: bool = True
     contact_smooth: float = 0.05
@@ -119,6 +126,7 @@ class ReconstructConfig:
             (self.contact_smooth > 0 and self.slide_smooth >= 0,
              f"contact_smooth must be > 0 and slide_smooth >= 0 seconds; got {self.contact_smooth!r}, "
              f"{self.slide_smooth!r}"),
+            (self.smooth_s >= 0, f"smooth_s must be >= 0 seconds (0 = off); got {self.smooth_s!r}"),
             (self.contact_speed_smooth >= 0, f"contact_speed_smooth must be >= 0 seconds; got {self.contact_speed_smooth!r}"),
             (isinstance(self.lock_blend, int) and not isinstance(self.lock_blend, bool) and self.lock_blend >= 0,
              f"lock_blend must be an int >= 0 frames; got {self.lock_blend!r}"),

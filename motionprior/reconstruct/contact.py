@@ -200,7 +200,7 @@ def skating(joints3d, contacts, fps: float, up=LEVEL_UP) -> float:
     return float(foot_skating(j @ _up_frame(u).T, c, fps, up=1))
 
 
-def _gaussian_smooth(x: torch.Tensor, sigma: float) -> torch.Tensor:
+def gaussian_smooth(x: torch.Tensor, sigma: float) -> torch.Tensor:
     """Smooth ``(T, ...)`` along time with a Gaussian of ``sigma`` frames (edge-replicated)."""
     if sigma <= 0 or x.shape[0] < 2:
         return x
@@ -283,7 +283,7 @@ def foot_features(joints3d, fps: float, up=LEVEL_UP, *, use_depth: bool = False,
     if floor_window_s is not None:
         _positive("floor_window_s", floor_window_s)
     T = j.shape[0]
-    feet = _gaussian_smooth(j[:, _FEET], smooth_s * fps)  # (T, 2 feet, 2 points, 3)
+    feet = gaussian_smooth(j[:, _FEET], smooth_s * fps)  # (T, 2 feet, 2 points, 3)
     axes = 3 if use_depth else 2
     step = (feet[1:, ..., :axes] - feet[:-1, ..., :axes]).norm(dim=-1) * fps  # (T - 1, 2, 2)
     # one-sided: a point is still at t if it is still on either side of t, so a contact keeps

@@ -161,7 +161,7 @@ def rescale_bones(x: torch.Tensor, factors: torch.Tensor, ref_lengths: torch.Ten
     Example:
         >>> import torch
         >>> from motionprior.reconstruct.proportions import rescale_bones
-        >>> x = torch.randn(5, 20, 3)
+        >>> x = torch.randn(5, 20, 3, dtype=torch.float64)
         >>> torch.allclose(rescale_bones(rescale_bones(x, torch.full((20,), 2.0)), torch.full((20,), 0.5)), x)
         True
     """
