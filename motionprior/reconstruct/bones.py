@@ -17,7 +17,14 @@ from ..skeleton import BONES
 
 
 def sequence_bone_lengths(joints: torch.Tensor) -> torch.Tensor:
-    """Median length of every bone over the frames: ``(T, J, 3) -> (len(BONES),)``, input units."""
+    """Median length of every bone over the frames: ``(T, J, 3) -> (len(BONES),)``, input units.
+
+    Example:
+        >>> import torch
+        >>> from motionprior.reconstruct.bones import sequence_bone_lengths
+        >>> sequence_bone_lengths(torch.zeros(4, 20, 3)).shape
+        torch.Size([19])
+    """
     c, p = torch.tensor(BONES).T
     return (joints[:, c] - joints[:, p]).norm(dim=-1).median(0).values
 

@@ -20,7 +20,14 @@ import torch
 
 
 def running_median(x: np.ndarray, width: int) -> np.ndarray:
-    """NaN-aware running median along axis 0 of ``(T, ...)``; NaN where under half the window is finite."""
+    """NaN-aware running median along axis 0 of ``(T, ...)``; NaN where under half the window is finite.
+
+    Example:
+        >>> import numpy as np
+        >>> from motionprior.reconstruct.outliers import running_median
+        >>> running_median(np.array([1.0, 2.0, 90.0, 4.0, 5.0]), 3).tolist()
+        [1.5, 2.0, 4.0, 5.0, 4.5]
+    """
     T = x.shape[0]
     half = width // 2
     pad = np.concatenate([np.full((half,) + x.shape[1:], np.nan), x, np.full((half,) + x.shape[1:], np.nan)])
