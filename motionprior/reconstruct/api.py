@@ -107,12 +107,8 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
         factors, ref = bone_factors(pts, screened, derived(prior, "bone_lengths", prior_bone_lengths), quantile=cfg.proportion_quantile,
                                     max_factor=cfg.max_bone_factor, tolerance=cfg.proportion_tolerance,
                                     noise=cfg.sigma)
-        nan = torch.full_like(pts, float("nan"))
-        scaled = rescale_bones(torch.where(screened[..., None], pts, nan), 1.0 / factors, ref)
-        if screened is not mask:  # a suspect point must not drag its children: they hang from a sound ancestor
-            suspect = (mask & ~screened)[..., None]
-            scaled = torch.where(suspect, rescale_bones(torch.where(mask[..., None], pts, nan), 1.0 / factors, ref), scaled)
-        pts = scaled
+        seen = torch.where(mask[..., None], pts, torch.full_like(pts, float("nan")))
+        pts = rescale_bones(seen, 1.0 / factors, ref, anchors=screened)  # suspects drag no child
     starts, y, m = cut_windows(pts, mask, L, cfg.stride)
     w0 = None if screened is mask else cut_windows(pts, screened, L, cfg.stride)[2]
     hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom, st=st, weights0=w0)

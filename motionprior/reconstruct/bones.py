@@ -55,12 +55,13 @@ def fix_bone_lengths(joints: torch.Tensor, variance: torch.Tensor | None = None,
     x = joints.clone()
     L = sequence_bone_lengths(x) if lengths is None else lengths.to(x.dtype)
     v = torch.ones(x.shape[:2], dtype=x.dtype) if variance is None else variance.to(x.dtype).clamp_min(1e-12)
+    c_idx, p_idx = torch.tensor(BONES).T
+    share = (v[:, c_idx] / (v[:, c_idx] + v[:, p_idx]))[..., None]   # (T, bones, 1): the child's part
     for _ in range(sweeps):
         for b, (c, p) in enumerate(BONES):
             d = x[:, c] - x[:, p]                                    # (T, 3)
             n = d.norm(dim=-1, keepdim=True)
             corr = torch.where(n > 0, (1.0 - L[b] / n.clamp_min(1e-12)) * d, torch.zeros_like(d))
-            share = v[:, c, None] / (v[:, c, None] + v[:, p, None])
-            x[:, c] -= share * corr
-            x[:, p] += (1.0 - share) * corr
+            x[:, c] -= share[:, b] * corr
+            x[:, p] += (1.0 - share[:, b]) * corr
     return x

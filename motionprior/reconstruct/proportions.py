@@ -144,16 +144,19 @@ def bone_factors(points2d: torch.Tensor, mask: torch.Tensor, ref_lengths: torch.
     return torch.as_tensor(out), torch.as_tensor(refs[k])
 
 
-def rescale_bones(x: torch.Tensor, factors: torch.Tensor, ref_lengths: torch.Tensor | None = None) -> torch.Tensor:
+def rescale_bones(x: torch.Tensor, factors: torch.Tensor, ref_lengths: torch.Tensor | None = None,
+                  anchors: torch.Tensor | None = None) -> torch.Tensor:
     """Scale every bone vector by its factor, down the kinematic tree from the pelvis.
 
-    A point whose parent is missing (NaN) hangs from its nearest observed ancestor, scaled by the
-    mean factor of the bones between them (weighted by ``ref_lengths``); with no observed
-    ancestor it stays where it is. A missing point stays missing.
+    A point whose parent is missing (NaN) or not an anchor hangs from its nearest observed
+    anchor ancestor, scaled by the mean factor of the bones between them (weighted by
+    ``ref_lengths``); with no such ancestor it stays where it is. A missing point stays missing.
 
     Args:
         x: ``(..., J, D)`` points (2D pixels or 3D metres).
         factors: ``(J,)``; ref_lengths: ``(J,)`` metres (equal weights when ``None``).
+        anchors: ``(..., J)`` bool, the observed points children may hang from (all when
+            ``None``): a suspect point is rescaled itself but drags no child.
 
     Returns:
         ``(..., J, D)``: each observed child at ``anchor' + c (child - anchor)``.
@@ -168,6 +171,7 @@ def rescale_bones(x: torch.Tensor, factors: torch.Tensor, ref_lengths: torch.Ten
     f = factors.to(x.dtype)
     w = torch.ones_like(f) if ref_lengths is None else ref_lengths.to(x.dtype)
     seen = torch.isfinite(x).all(-1)                                           # (..., J)
+    sound = seen if anchors is None else seen & anchors
     out: list[torch.Tensor] = []
     anchor_in: list[torch.Tensor] = []     # the nearest observed ancestor-or-self, input and output
     anchor_out: list[torch.Tensor] = []
@@ -176,7 +180,7 @@ def rescale_bones(x: torch.Tensor, factors: torch.Tensor, ref_lengths: torch.Ten
     zero = torch.zeros(x.shape[:-2] + (1,), dtype=x.dtype, device=x.device)
     nan = torch.full_like(x[..., 0, :], float("nan"))
     for j in range(x.shape[-2]):  # parents come before their children
-        xj, sj = x[..., j, :], seen[..., j, None]
+        xj, sj, aj = x[..., j, :], seen[..., j, None], sound[..., j, None]
         p = PARENTS[j]
         if p < 0:
             oj = xj
@@ -187,8 +191,8 @@ def rescale_bones(x: torch.Tensor, factors: torch.Tensor, ref_lengths: torch.Ten
             oj = torch.where(has, anchor_out[p] + (fw / ww) * (xj - anchor_in[p]), xj)
         oj = torch.where(sj, oj, xj)
         out.append(oj)
-        anchor_in.append(torch.where(sj, xj, nan if p < 0 else anchor_in[p]))
-        anchor_out.append(torch.where(sj, oj, nan if p < 0 else anchor_out[p]))
-        path_fw.append(torch.where(sj, zero, fw))
-        path_w.append(torch.where(sj, zero, ww))
+        anchor_in.append(torch.where(aj, xj, nan if p < 0 else anchor_in[p]))
+        anchor_out.append(torch.where(aj, oj, nan if p < 0 else anchor_out[p]))
+        path_fw.append(torch.where(aj, zero, fw))
+        path_w.append(torch.where(aj, zero, ww))
     return torch.stack(out, dim=-2)

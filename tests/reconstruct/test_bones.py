@@ -4,6 +4,8 @@ import numpy as np
 import torch
 
 from motionprior import BONES
+from motionprior.camera import project
+from motionprior.reconstruct import reconstruct
 from motionprior.reconstruct.bones import fix_bone_lengths, sequence_bone_lengths
 from motionprior.synth import generate_motion
 
@@ -47,18 +49,10 @@ def test_the_certain_end_of_a_bone_stays():
     assert float((fixed[:, 6] - walk[:, 6]).norm(dim=-1).max()) < 2e-3   # the wrist came back
 
 
-def test_reconstruct_smoothing_lowers_the_output_acceleration():
-    from motionprior import PriorConfig, SnippetLayout, SnippetPrior, snippets_from_motions
-    from motionprior.camera import project
-    from motionprior.reconstruct import reconstruct
-    from motionprior.synth import generate_dataset
-
-    motions = generate_dataset(num_subjects=4, motions_per_subject=3, num_frames=60, seed=2)
-    prior = SnippetPrior(PriorConfig(num_components=4, rank=12, kmeans_restarts=1), SnippetLayout()).fit(
-        snippets_from_motions(motions, 11, 3))
+def test_reconstruct_smoothing_lowers_the_output_acceleration(synth_prior):
     y = project(_walk(), torch.tensor(0.4, dtype=F64), torch.tensor(150.0, dtype=F64), torch.tensor([320.0, 240.0], dtype=F64))
     y = y + 2.0 * torch.randn(y.shape, dtype=F64, generator=torch.Generator().manual_seed(1))
     acc = lambda r: float((r.joints3d[2:] - 2 * r.joints3d[1:-1] + r.joints3d[:-2]).norm(dim=-1).mean())
-    plain = reconstruct(y, prior, ground_contact=False)
-    smooth = reconstruct(y, prior, ground_contact=False, smooth_s=0.05)
+    plain = reconstruct(y, synth_prior, ground_contact=False)
+    smooth = reconstruct(y, synth_prior, ground_contact=False, smooth_s=0.05)
     assert acc(smooth) < 0.9 * acc(plain), (acc(smooth), acc(plain))

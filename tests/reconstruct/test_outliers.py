@@ -1,18 +1,15 @@
 """The temporal outlier screen before the EM."""
 
 import numpy as np
-import pytest
 import torch
 
-from motionprior import PriorConfig, SnippetLayout, SnippetPrior, snippets_from_motions
 from motionprior.camera import project, to_camera
-from motionprior.datasets import split_by_subject
 from motionprior.metrics import p_mpjpe
 from motionprior.reconstruct import reconstruct
 from motionprior.reconstruct.outliers import running_median, temporal_outliers
 from motionprior.reconstruct.proportions import rescale_bones
 from motionprior.skeleton import JOINT_INDEX
-from motionprior.synth import generate_dataset, generate_motion
+from motionprior.synth import generate_motion
 
 F64 = torch.float64
 
@@ -58,15 +55,7 @@ def test_screen_flags_isolated_outliers_and_nothing_else():
     assert not temporal_outliers(bad, torch.zeros_like(mask)).any()
 
 
-@pytest.fixture(scope="module")
-def prior():
-    motions = generate_dataset(num_subjects=8, motions_per_subject=5, num_frames=90, seed=1)
-    split = split_by_subject(motions, val_fraction=0.25)
-    x = snippets_from_motions(split.train, 11, 2, mirror=True)
-    return SnippetPrior(PriorConfig(num_components=8, rank=20, kmeans_restarts=1), SnippetLayout()).fit(x)
-
-
-def test_screen_keeps_another_rigs_points_with_outliers(prior):
+def test_screen_keeps_another_rigs_points_with_outliers(synth_prior):
     """Outliers on a body whose proportions are adapted must not drag their children off."""
     walk, _ = _walk_2d(11)
     f = torch.ones(20, dtype=F64)
@@ -76,8 +65,8 @@ def test_screen_keeps_another_rigs_points_with_outliers(prior):
     th = torch.tensor(0.7, dtype=F64)
     y = project(other, th, torch.tensor(150.0, dtype=F64), torch.tensor([320.0, 240.0], dtype=F64))
     bad, out = _corrupt(y, 0.05, 1)
-    on = reconstruct(bad, prior, ground_contact=False)
-    off = reconstruct(bad, prior, ground_contact=False, outlier_screen=0.0)
+    on = reconstruct(bad, synth_prior, ground_contact=False)
+    off = reconstruct(bad, synth_prior, ground_contact=False, outlier_screen=0.0)
     rejected = lambda r: float((r.inlier_prob.double()[~out] < 0.5).double().mean())
     assert rejected(on) < 0.02, rejected(on)
     assert rejected(on) < rejected(off), (rejected(on), rejected(off))

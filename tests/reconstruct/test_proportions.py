@@ -1,18 +1,15 @@
 """Body proportions of the 2D source matched to the prior's, and given back to the 3D."""
 
 import numpy as np
-import pytest
 import torch
 
-from motionprior import PriorConfig, SnippetLayout, SnippetPrior, snippets_from_motions
 from motionprior.camera import project, to_camera
-from motionprior.datasets import split_by_subject
 from motionprior.metrics import p_mpjpe
 from motionprior.reconstruct import reconstruct
 from motionprior.reconstruct.posterior import PriorTensors
 from motionprior.reconstruct.proportions import bone_factors, prior_bone_lengths, rescale_bones
 from motionprior.skeleton import JOINT_INDEX, PARENTS
-from motionprior.synth import generate_dataset, generate_motion
+from motionprior.synth import generate_motion
 
 F64 = torch.float64
 LIMBS = [JOINT_INDEX[n] for s in "lr" for n in (f"{s}_elbow", f"{s}_wrist", f"{s}_knee", f"{s}_ankle")]
@@ -48,6 +45,19 @@ def test_rescale_round_trip_and_missing_parents():
     assert torch.isfinite(rescale_bones(gap, f)[1, 1:]).all()
 
 
+def test_a_suspect_point_is_rescaled_but_drags_no_child():
+    x = torch.randn(4, 20, 3, dtype=F64, generator=torch.Generator().manual_seed(2))
+    f = torch.rand(20, dtype=F64, generator=torch.Generator().manual_seed(3)) + 0.5
+    elbow, wrist = JOINT_INDEX["l_elbow"], JOINT_INDEX["l_wrist"]
+    anchors = torch.ones(4, 20, dtype=torch.bool)
+    anchors[:, elbow] = False
+    out = rescale_bones(x, f, anchors=anchors)
+    gap = x.clone()
+    gap[:, elbow] = float("nan")
+    torch.testing.assert_close(out[:, wrist], rescale_bones(gap, f)[:, wrist])   # hangs from the shoulder
+    torch.testing.assert_close(out[:, elbow], rescale_bones(x, f)[:, elbow])     # its parent is sound
+
+
 def test_bone_factors_recover_the_source_proportions():
     walk = torch.as_tensor(generate_motion("walk", rng=np.random.default_rng(3), num_frames=90).joints, dtype=F64)
     ref = _bone_lengths(walk).mean(0)
@@ -72,28 +82,20 @@ def test_bone_factors_recover_the_source_proportions():
     assert torch.equal(bone_factors(y, torch.ones(90, 20, dtype=torch.bool), ref, noise=50.0)[0], torch.ones(20, dtype=F64))
 
 
-@pytest.fixture(scope="module")
-def prior():
-    motions = generate_dataset(num_subjects=8, motions_per_subject=5, num_frames=90, seed=1)
-    split = split_by_subject(motions, val_fraction=0.25)
-    x = snippets_from_motions(split.train, 11, 2, mirror=True)
-    return SnippetPrior(PriorConfig(num_components=8, rank=20, kmeans_restarts=1), SnippetLayout()).fit(x)
-
-
-def test_reconstruct_gives_back_another_rigs_proportions(prior):
+def test_reconstruct_gives_back_another_rigs_proportions(synth_prior):
     walk = torch.as_tensor(generate_motion("walk", rng=np.random.default_rng(11), num_frames=60).joints, dtype=F64)
-    assert prior_bone_lengths(PriorTensors.from_prior(prior)).shape == (prior.num_components, 20)
+    assert prior_bone_lengths(PriorTensors.from_prior(synth_prior)).shape == (synth_prior.num_components, 20)
     # another rig: the same motion with shins a third shorter and longer thighs
     other = rescale_bones(walk, _factors(knee=1.2, ankle=0.65))
     th = torch.tensor(0.7, dtype=F64)
     y = project(other, th, torch.tensor(150.0, dtype=F64), torch.tensor([320.0, 240.0], dtype=F64))
     true_cam = to_camera(other, th)
-    on = reconstruct(y, prior, ground_contact=False)
-    off = reconstruct(y, prior, ground_contact=False, adapt_proportions=False)
+    on = reconstruct(y, synth_prior, ground_contact=False)
+    off = reconstruct(y, synth_prior, ground_contact=False, adapt_proportions=False)
     shin, thigh = JOINT_INDEX["l_ankle"], JOINT_INDEX["l_knee"]
     assert float(on.bone_factors[shin] / on.bone_factors[thigh]) < 0.75, on.bone_factors
     assert torch.equal(off.bone_factors, torch.ones(20))
-    # the 3D takes the source's shins, and fits it better than the prior's proportions do
+    # the 3D takes the source's shins, and fits it better than the synth_prior's proportions do
     ratio = lambda x: float(_bone_lengths(x.double()).mean(0)[shin] / _bone_lengths(x.double()).mean(0)[thigh])
     want = ratio(true_cam)
     assert abs(ratio(on.joints3d) - want) < 0.5 * abs(ratio(off.joints3d) - want), (ratio(on.joints3d), ratio(off.joints3d), want)

@@ -6,26 +6,16 @@ import numpy as np
 import pytest
 import torch
 
-from motionprior import MotionPriorError, PriorConfig, SnippetLayout, SnippetPrior, snippets_from_motions
+from motionprior import MotionPriorError, PriorConfig, SnippetLayout, SnippetPrior
 from motionprior.camera import project, to_camera
-from motionprior.datasets import split_by_subject
 from motionprior.metrics import p_mpjpe
 from motionprior.reconstruct import ReconstructConfig, reconstruct
 from motionprior.reconstruct.exact import SubspaceTensors, exact_posteriors, subspace_snippets
 from motionprior.reconstruct.posterior import PriorTensors
 from motionprior.reconstruct.stitch import blend
-from motionprior.synth import generate_dataset, generate_motion
+from motionprior.synth import generate_motion
 
 F64 = torch.float64
-
-
-@pytest.fixture(scope="module")
-def synth():
-    motions = generate_dataset(num_subjects=8, motions_per_subject=5, num_frames=90, seed=1)
-    split = split_by_subject(motions, val_fraction=0.25)
-    x = snippets_from_motions(split.train, 11, 2, mirror=True)
-    prior = SnippetPrior(PriorConfig(num_components=8, rank=20, kmeans_restarts=1), SnippetLayout()).fit(x)
-    return prior, x, split
 
 
 def _render(joints, theta=0.7, scale=150.0):
