@@ -9,7 +9,10 @@ Cases:
    last 10 frames minus the first 10) and the first frame where a point is lost (> 30 px);
 2. JHMDB ``goalkeeping`` ($MOTIONPRIOR_DATA) against its human-made joints: the median error
    as a share of body height and PCK@0.2 of the torso diameter, the init from the annotation of
-   frame 0 (the points JHMDB lacks are filled from body proportions);
+   frame 0 (the points JHMDB lacks are filled from body proportions); the shipped MediaPipe
+   pseudo-labels are scored the same way, as a reference for what a modern detector gets under
+   this annotation's conventions (it is not a tracker: it sees every frame afresh), and the
+   full tracker is also run with them as detections to favour (beyond the paper);
 3. frames per second at 320x240 and 640x480.
 
 Methods: the full tracker (multi-frame templates, support maps, 3D feedback from the prior),
@@ -31,7 +34,7 @@ import cv2
 import numpy as np
 
 from motionprior import PriorConfig, SnippetLayout, SnippetPrior, snippets_from_motions
-from motionprior.io.keypoints2d import JHMDB_BODY_INDEX, jhmdb_to_body, load_jhmdb_joints
+from motionprior.io.keypoints2d import JHMDB_BODY_INDEX, JHMDB_JOINTS, jhmdb_to_body, load_jhmdb_joints, load_mediapipe_json
 from motionprior.io.video import read_video
 from motionprior.synth import generate_dataset, generate_motion
 from motionprior.synth.video import render_video
@@ -127,17 +130,32 @@ def run_jhmdb(prior, root: Path) -> None:
     idx = list(JHMDB_BODY_INDEX)
     height = gt[:, :, 1].max(1) - gt[:, :, 1].min(1)
     torso = np.linalg.norm(gt[:, 0] - 0.5 * (gt[:, 5] + gt[:, 6]), axis=-1)
-    print("\n| JHMDB goalkeeping (40 frames) | median error / body height % | PCK@0.2 torso % | frames/s |")
-    print("|---|---|---|---|")
+    box = np.maximum(np.ptp(gt[:, :, 0], 1), np.ptp(gt[:, :, 1], 1))   # JHMDB's usual PCK scale
+    print("\n| JHMDB goalkeeping (40 frames) | median error / body height % | PCK@0.2 torso % | PCK@0.2 box % | frames/s |")
+    print("|---|---|---|---|---|")
     results = {m: track(frames, init, prior=prior, **o) for m, o in METHODS.items()}
+    labels = sorted((clip / "pseudo_labels").glob("*.mediapipe_pose_full.json"))
+    if labels:  # beyond the paper: the detector's points as a second opinion
+        results["full + mediapipe detections"] = track(frames, init, prior=prior, detections=labels[0])
     t0 = time.perf_counter()
     lk = lucas_kanade(frames, init)
     lk_fps = len(lk) / (time.perf_counter() - t0)
-    for method, pts, fps in [(m, r.points, r.num_frames / r.seconds) for m, r in results.items()] + [("lucas_kanade", lk, lk_fps)]:
+    rows = [(m, r.points, f"{r.num_frames / r.seconds:.1f}") for m, r in results.items()]
+    rows.append(("lucas_kanade", lk, f"{lk_fps:.1f}"))
+    if labels:  # a detector's error under the same conventions: what the annotation allows
+        rows.append(("mediapipe_pseudo_labels (reference)", load_mediapipe_json(labels[0]).points, "–"))
+    for method, pts, fps in rows:
         err = np.linalg.norm(pts[:, idx] - gt, axis=-1)                  # (T, 15)
-        med = 100 * np.median(err / height[:, None])
+        med = 100 * np.nanmedian(err / height[:, None])
         pck = 100 * (err <= 0.2 * torso[:, None]).mean()
-        print(f"| {method} | {med:.1f} | {pck:.1f} | {fps:.1f} |", flush=True)
+        pck_box = 100 * (err <= 0.2 * box[:, None]).mean()
+        print(f"| {method} | {med:.1f} | {pck:.1f} | {pck_box:.1f} | {fps} |", flush=True)
+    if labels:
+        print("\nPCK@0.2 per JHMDB joint, full tracker / MediaPipe pseudo-labels:")
+        for name, pts in (("full", rows[0][1]), ("mediapipe", rows[-1][1])):
+            err = np.linalg.norm(pts[:, idx] - gt, axis=-1)
+            pj = 100 * (err <= 0.2 * torso[:, None]).mean(0)
+            print(f"  {name:<10}" + " ".join(f"{n} {v:.0f}" for n, v in zip(JHMDB_JOINTS, pj)))
 
 
 def run_speed(prior) -> None:

@@ -1,4 +1,4 @@
-# python train/track.py [video=PATH init=INIT.json] [prior_checkpoint=PRIOR.pt] [tracker=default|single_frame]
+# python train/track.py [video=PATH init=INIT.json] [prior_checkpoint=PRIOR.pt] [detections=DET.json] [tracker=default|single_frame]
 # Without a video it renders a held-out synthetic walk and starts from its true first-frame points.
 defaults:
   - tracker: default
@@ -8,6 +8,7 @@ defaults:
 video: null                 # a video file or a folder of frames; null: a synthetic render
 init: null                  # an init JSON ({"frame": 0, "points": {...}}); null only with video=null
 prior_checkpoint: null      # a SnippetPrior checkpoint: turns on the 3D feedback
+detections: null            # 2D detections for the tracker to favour (MediaPipe JSON or detections.json)
 synthetic:
   kind: walk
   frames: 60

@@ -33,6 +33,20 @@ def _exists(path: str, what: str) -> Path:
     return p
 
 
+def _detections(args, frames):
+    """The ``--detections`` file, cut to the frames read (``--max-frames``), or ``None``."""
+    if not args.detections:
+        return None
+    from dataclasses import replace
+
+    from .io.keypoints2d import load_keypoints_json
+
+    kp = load_keypoints_json(_exists(args.detections, "detections file"))
+    if args.max_frames is not None and kp.num_frames > len(frames):
+        kp = replace(kp, points=kp.points[: len(frames)], confidence=kp.confidence[: len(frames)])
+    return kp
+
+
 def cmd_reconstruct(args) -> None:
     from .io.video import read_video
     from .outputs import check_writable, render_views, write_outputs
@@ -48,7 +62,7 @@ def cmd_reconstruct(args) -> None:
     init = read_init(init_path, frames.shape[1:3])   # checks the init against the frame size
     res = reconstruct_video(frames, init, prior, tracker=_options(args.tracker, "--tracker"),
                             solver=_options(args.solver, "--solver"), feedback=not args.no_feedback,
-                            progress=not args.quiet, fps=fps)
+                            progress=not args.quiet, fps=fps, detections=_detections(args, frames))
     views = render_views(res, frames)
     paths = write_outputs(out, res, frames, fps, rendered=views)
     if args.tensorboard:
@@ -113,7 +127,7 @@ def cmd_track(args) -> None:
     prior = SnippetPrior.load(_exists(args.prior, "prior")) if args.prior else None
     out = check_writable(args.out)
     tr = track(frames, str(_exists(args.init, "init file")), prior=prior, progress=not args.quiet, fps=fps,
-               **_options(args.tracker, "--tracker"))
+               detections=_detections(args, frames), **_options(args.tracker, "--tracker"))
     for p in (tr.save(out / "track.npz"), tr.save(out / "track.json"),
               write_video(out / "overlay.mp4", draw_track(frames, tr), fps)):
         print(f"  {p}")
@@ -180,6 +194,9 @@ def _video_options(p, tracker_help: str = "tracker options (TrackerConfig)") -> 
     """The options of every command that reads a video."""
     p.add_argument("--max-frames", type=int, default=None, help="stop after this many frames")
     p.add_argument("--tracker", nargs="*", default=[], metavar="KEY=VALUE", help=tracker_help)
+    p.add_argument("--detections", default=None, metavar="FILE",
+                   help="2D detections of every frame for the tracker to favour: MediaPipe Pose JSON, or "
+                        "detections.json of `motionprior detect`")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
 

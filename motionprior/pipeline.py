@@ -82,7 +82,7 @@ def track_sigma(points: np.ndarray, share: float = 0.01, floor: float = 2.0) -> 
 def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None = None,
                       solver: ReconstructConfig | dict | None = None, feedback: bool = True,
                       min_confidence: float = 0.05, progress: bool = False,
-                      fps: float | None = None) -> VideoReconstruction:
+                      fps: float | None = None, detections=None) -> VideoReconstruction:
     """Track a video from its frame-1 initialisation, then reconstruct the 3D motion.
 
     Args:
@@ -97,6 +97,8 @@ def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None =
         min_confidence: 2D points below this confidence count as missing in the lift.
         progress: print progress.
         fps: frame rate of a ``video`` array, recorded in the track (see :func:`~motionprior.track`).
+        detections: optional 2D detections of every frame, favoured by the tracker (see
+            :func:`~motionprior.track`).
 
     Returns:
         :class:`VideoReconstruction`.
@@ -109,7 +111,8 @@ def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None =
     """
     tcfg = tracker if isinstance(tracker, TrackerConfig) else TrackerConfig.from_options(None, **(tracker or {}))
     t0 = time.perf_counter()
-    tr = track(video, init, prior=prior if feedback else None, config=tcfg, progress=progress, fps=fps)
+    tr = track(video, init, prior=prior if feedback else None, config=tcfg, progress=progress, fps=fps,
+               detections=detections)
     t1 = time.perf_counter()
     if isinstance(solver, ReconstructConfig):
         rcfg = solver

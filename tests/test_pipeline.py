@@ -103,6 +103,25 @@ def test_cli_reconstruct_end_to_end_and_bad_input(prior, clip, tmp_path, capsys)
         assert not (o.is_dir() and any(o.iterdir())), name
 
 
+def test_cli_track_favours_detections(clip, tmp_path, capsys):
+    _, vid = clip
+    video = write_video(tmp_path / "clip.mp4", vid.frames, 24.0)
+    init = write_init(tmp_path / "init.json", vid.points2d[0])
+    det = mp.Track(points=vid.points2d.astype(np.float32), confidence=np.ones(vid.points2d.shape[:2], np.float32),
+                   params=np.zeros((vid.num_frames, 34)), part_visibility=np.ones((vid.num_frames, 14)),
+                   part_residual=np.zeros((vid.num_frames, 14)), part_depth=np.zeros((vid.num_frames, 14)),
+                   frames=np.arange(vid.num_frames), image_size=vid.frames.shape[1:3], fps=24.0, constants=None,
+                   config=mp.TrackerConfig()).save(tmp_path / "det.json")  # true points in the track.json format
+    assert cli(["track", str(video), "--init", str(init), "--out", str(tmp_path / "a"), "--quiet", "--max-frames", "10",
+                "--detections", str(det)]) == 0
+    pts = np.load(tmp_path / "a" / "track.npz")["points"]
+    assert pts.shape == (10, 20, 2) and np.linalg.norm(pts - vid.points2d[:10], axis=-1).mean() < 2.0
+    capsys.readouterr()
+    assert cli(["track", str(video), "--init", str(init), "--out", str(tmp_path / "b"), "--quiet",
+                "--detections", str(tmp_path / "none.json")]) == 2
+    assert "none.json" in capsys.readouterr().err
+
+
 def test_cli_help_for_every_command(capsys):
     for cmd in ("reconstruct", "demo", "track", "detect", "make-init"):
         with pytest.raises(SystemExit) as e:

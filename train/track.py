@@ -1,4 +1,4 @@
-"""Track a video: ``python train/track.py video=PATH init=INIT.json [prior_checkpoint=PRIOR.pt]``.
+"""Track a video: ``python train/track.py video=PATH init=INIT.json [prior_checkpoint=PRIOR.pt] [detections=DET.json]``.
 
 Writes ``track.npz``, ``track.json`` and ``overlay.mp4`` to ``out`` and logs to TensorBoard.
 Without a video it renders a synthetic walk and starts from its true first-frame points.
@@ -41,7 +41,8 @@ def run_track(cfg: DictConfig):
         frames, fps = read_video(cfg.video)
         init = cfg.init
     prior = SnippetPrior.load(cfg.prior_checkpoint) if cfg.prior_checkpoint else None
-    tr = track(frames, init, prior=prior, config=options, progress=bool(cfg.progress), fps=fps)
+    tr = track(frames, init, prior=prior, config=options, progress=bool(cfg.progress), fps=fps,
+               detections=cfg.get("detections"))
     out = Path(cfg.out)
     paths = [tr.save(out / "track.npz"), tr.save(out / "track.json")]
     overlay = draw_track(frames, tr, None if truth is None else truth[tr.frames])

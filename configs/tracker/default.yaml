@@ -18,3 +18,8 @@ feedback_history: 10        # recent frames the 3D prediction is conditioned on
 length_slack: 1.15          # a segment may grow to this times its first-frame length
 confidence_residual: 0.1    # residual at which a part's confidence falls to 1/e
 shape_weight: 0.02          # keeps the shoulder and hip offsets near their first-frame values
+detection_weight: 10.0      # weight of a detector's points, when detections are given (0 = ignore them)
+detection_sigma: 0.02       # spread of a detected point at confidence 1, share of the body height
+detection_robust: 3.0       # sigmas beyond which a detection's pull flattens (0 = quadratic)
+detection_min_confidence: 0.5  # detected points below this confidence are not used
+detection_restart: 0.1      # refit from the detected pose where two detections are this far off (body heights; 0 = never)

@@ -304,6 +304,67 @@ def load_mediapipe_json(path: str | os.PathLike) -> Keypoints2D:
                        video if isinstance(video, str) else None)
 
 
+def load_points_json(path: str | os.PathLike) -> Keypoints2D:
+    """Read motionprior's own 2D points file: ``detections.json`` of ``motionprior detect`` or
+    ``track.json`` of :meth:`~motionprior.tracker.Track.save`.
+
+    The file is a JSON object with ``joint_names`` (:data:`JOINT_NAMES`), ``image_size``
+    ``[H, W]``, ``fps`` and ``frames``, a list of ``{"frame": t, "points": 20 x [u, v] (null
+    for missing), "confidence": 20 numbers}``. Frames it does not list are missing.
+
+    Returns:
+        a :class:`Keypoints2D` with one row per video frame, up to the last listed one.
+    """
+    path = Path(path)
+    data = _read_json(path)
+    need = ("joint_names", "image_size", "fps", "frames")
+    if not isinstance(data, dict) or any(k not in data for k in need):
+        raise MotionPriorError(f"{path}: expected a JSON object with keys {list(need)} (motionprior's 2D points)")
+    if tuple(data["joint_names"]) != JOINT_NAMES:
+        raise MotionPriorError(f"{path}: 'joint_names' must be motionprior's 20 body points {list(JOINT_NAMES)}; "
+                               f"got {data['joint_names']!r}")
+    size = data["image_size"]
+    if not (isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) and v > 0 for v in size)):
+        raise MotionPriorError(f"{path}: 'image_size' must be [height, width] in pixels; got {size!r}")
+    fps = data["fps"]
+    if not (_is_number(fps) and math.isfinite(fps) and fps > 0):
+        raise MotionPriorError(f"{path}: 'fps' must be a positive number; got {fps!r}")
+    rows = data["frames"]
+    if not isinstance(rows, list) or not rows:
+        raise MotionPriorError(f"{path}: 'frames' must be a non-empty list")
+    parsed = []
+    for i, row in enumerate(rows):
+        try:
+            t = row["frame"]
+            pts = np.array([[np.nan, np.nan] if q is None else q for q in row["points"]], dtype=np.float64)
+            conf = np.asarray(row.get("confidence", [1.0] * NUM_JOINTS), dtype=np.float64)
+        except (TypeError, KeyError, ValueError) as exc:
+            raise MotionPriorError(f"{path}, frames[{i}]: expected {{'frame', 'points', 'confidence'}}; {exc}") from exc
+        if not (isinstance(t, int) and t >= 0) or pts.shape != (NUM_JOINTS, 2) or conf.shape != (NUM_JOINTS,):
+            raise MotionPriorError(f"{path}, frames[{i}]: expected a frame index >= 0, 20 x [u, v] points and 20 "
+                                   f"confidences; got frame {t!r}, points {pts.shape}, confidence {conf.shape}")
+        parsed.append((t, pts, conf))
+    T = max(t for t, _, _ in parsed) + 1
+    points = np.full((T, NUM_JOINTS, 2), np.nan, np.float32)
+    confidence = np.zeros((T, NUM_JOINTS), np.float32)
+    for t, pts, conf in parsed:
+        ok = np.isfinite(pts).all(-1)
+        points[t] = np.where(ok[:, None], pts, np.nan)
+        confidence[t] = np.where(ok, np.clip(np.nan_to_num(conf), 0, 1), 0)
+    points.setflags(write=False)
+    confidence.setflags(write=False)
+    return Keypoints2D(points, confidence, int(size[1]), int(size[0]), float(fps), str(path))
+
+
+def load_keypoints_json(path: str | os.PathLike) -> Keypoints2D:
+    """A 2D points file of either kind: MediaPipe Pose output (:func:`load_mediapipe_json`) or
+    motionprior's own (:func:`load_points_json`), told apart by its ``joint_names`` key."""
+    data = _read_json(Path(path))
+    if isinstance(data, dict) and "joint_names" in data:
+        return load_points_json(path)
+    return load_mediapipe_json(path)
+
+
 def load_jhmdb_joints(path: str | os.PathLike) -> np.ndarray:
     """Read JHMDB ground-truth image joints.
 

@@ -36,6 +36,16 @@ class TrackerConfig:
             confidence falls to ``1/e``.
         shape_weight: weight keeping the shoulder and hip offsets near their initial values,
             per pixel squared.
+        detection_weight: weight of a detector's points in the objective, when ``track`` is
+            given ``detections`` (0: ignore them; :mod:`~motionprior.tracker.detections`).
+        detection_sigma: spread of a detected point at confidence 1, as a share of the initial
+            body height (it grows as ``1 / sqrt(confidence)``).
+        detection_robust: the detections' penalty turns logarithmic beyond about this many
+            sigmas (0: quadratic everywhere), so a wrong detection drags little.
+        detection_min_confidence: detected points below this confidence are not used.
+        detection_restart: where at least two confident detections are farther than this share
+            of the body height from the fit, the frame is fitted again from the detected pose
+            and the fit with the lower objective is kept (0: never).
     """
 
     template_size: tuple[int, int] = (10, 20)
@@ -57,6 +67,11 @@ class TrackerConfig:
     length_slack: float = 1.15
     confidence_residual: float = 0.1
     shape_weight: float = 0.02
+    detection_weight: float = 10.0
+    detection_sigma: float = 0.02
+    detection_robust: float = 3.0
+    detection_min_confidence: float = 0.5
+    detection_restart: float = 0.1
 
     def __post_init__(self) -> None:
         ts = tuple(self.template_size)
@@ -78,6 +93,10 @@ class TrackerConfig:
             (self.length_slack >= 1, "length_slack must be >= 1"),
             (self.confidence_residual > 0, "confidence_residual must be > 0"),
             (self.shape_weight >= 0, "shape_weight must be >= 0"),
+            (self.detection_weight >= 0 and self.detection_sigma > 0 and self.detection_robust >= 0,
+             "detection_weight and detection_robust must be >= 0 and detection_sigma > 0"),
+            (0 <= self.detection_min_confidence <= 1, "detection_min_confidence must be in [0, 1]"),
+            (self.detection_restart >= 0, "detection_restart must be >= 0"),
         ]
         for ok, message in checks:
             if not ok:

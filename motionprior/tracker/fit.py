@@ -186,6 +186,14 @@ def fit_frame(pyramid: list[torch.Tensor], bank: TemplateBank, const: BodyConsta
     return evaluate_frame(pyramid, bank, const, start + z.detach() * scale, depth, cfg)
 
 
+def frame_energy(pyramid, bank: TemplateBank, const: BodyConstants, params: torch.Tensor, init_params: torch.Tensor,
+                 depth: torch.Tensor, predictions: list[Prediction], cfg: TrackerConfig) -> float:
+    """The objective of :func:`fit_frame` at ``params`` on the finest level (to compare fits)."""
+    with torch.no_grad():
+        return float(image_energy(params, const, pyramid[0], bank.template(0), bank.weight(0), depth, cfg, 0)
+                     + prior_energy(params, const, init_params, predictions, cfg))
+
+
 def evaluate_frame(pyramid, bank, const: BodyConstants, params: torch.Tensor, depth: torch.Tensor,
                    cfg: TrackerConfig) -> FrameFit:
     """The :class:`FrameFit` of fixed parameters: appearance and support at every level."""

@@ -15,8 +15,9 @@ from ..skeleton import NUM_JOINTS
 from .appearance import TemplateBank
 from .body import PART_END, PART_START, constants_from_points, fit_parameters
 from .config import TrackerConfig
+from .detections import as_detections
 from .feedback import forecast
-from .fit import FrameFit, Prediction, evaluate_frame, fit_frame, order_scores
+from .fit import FrameFit, Prediction, evaluate_frame, fit_frame, frame_energy, order_scores
 from .init import InitPose, complete_pose, init_from_array, read_init
 from .result import Track
 
@@ -75,7 +76,7 @@ def _confidence(fit: FrameFit, cfg: TrackerConfig) -> tuple[torch.Tensor, torch.
 
 
 def track(video, init, prior=None, config: TrackerConfig | None = None, progress: bool = False,
-          fps: float | None = None, **options) -> Track:
+          fps: float | None = None, detections=None, **options) -> Track:
     """Track the 20 body points through a video with the cardboard-people patch model.
 
     Args:
@@ -89,6 +90,10 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
         progress: print one line per 25 frames.
         fps: frame rate recorded in the track, for a ``video`` array (a file's own rate is read
             from it); 30 when neither gives one.
+        detections: optional 2D detections of every video frame, favoured in the objective
+            (beyond the paper): a :class:`~motionprior.io.keypoints2d.Keypoints2D`, the path
+            of a MediaPipe Pose JSON file, or a ``(T, J, 2)`` array of pixels (NaN: missing);
+            see :func:`~motionprior.tracker.detections.as_detections`.
 
     Returns:
         :class:`Track` from the init frame to the last frame.
@@ -104,9 +109,11 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
     pose = _resolve_init(init, (H, W))
     if pose.frame >= T:
         raise MotionPriorError(f"the init is for frame {pose.frame}, but the video has {T} frames")
+    det = None if detections is None else as_detections(detections, T, (H, W))
     t0 = time.perf_counter()
     full = torch.as_tensor(complete_pose(pose.points), dtype=torch.float32)
-    levels = pyramid_levels(float(full[:, 1].max() - full[:, 1].min()), cfg)
+    body_px = float(full[:, 1].max() - full[:, 1].min())
+    levels = pyramid_levels(body_px, cfg)
     if min(H, W) < 2 ** (levels - 1) * 8:
         raise MotionPriorError(f"frames of {W}x{H} px are too small for {levels} pyramid levels")
     const = constants_from_points(full)
@@ -129,6 +136,9 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
         if cfg.motion_weight > 0:
             q = prev.points + 0.5 * (prev.points - before.points)
             preds.append(Prediction(q, torch.full((NUM_JOINTS,), cfg.motion_sigma, dtype=torch.float32), cfg.motion_weight))
+        seen = det.prediction(t, body_px, cfg) if det is not None else None
+        if seen is not None:
+            preds.append(seen)
         depth = None
         if prior is not None and cfg.feedback_weight > 0 and (t - pose.frame) % cfg.feedback_every == 0:
             hist = np.stack([f.points.numpy() for f in fits[-cfg.feedback_history:]])
@@ -142,6 +152,8 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
             order = _best_order(pyr, bank, const, start, orders, order, cfg)
             depth = orders[order]
         fit = fit_frame(pyr, bank, const, start, p0, depth, preds, cfg)
+        if seen is not None:
+            fit = _restart_from_detections(fit, seen, pyr, bank, const, p0, depth, preds, body_px, cfg)
         part_conf, conf = _confidence(fit, cfg)
         bank.add(fit.appearance, fit.support, quality=part_conf)
         fits.append(fit)
@@ -156,6 +168,24 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
         part_residual=stack([f.residual for f in fits]), part_depth=stack(depths),
         frames=np.arange(pose.frame, T), image_size=(H, W), fps=float(fps or video_fps or 30.0), constants=const,
         config=cfg, seconds=time.perf_counter() - t0)
+
+
+def _restart_from_detections(fit: FrameFit, seen: Prediction, pyr, bank, const, p0, depth, preds, body_px: float,
+                             cfg: TrackerConfig) -> FrameFit:
+    """Where confident detections disagree with the fit, fit again from the detected pose and
+    keep whichever has the lower objective: a limb the patch fit lost comes back, while a
+    wrong detection loses the comparison to the image."""
+    if cfg.detection_restart <= 0:
+        return fit
+    ok = torch.isfinite(seen.points).all(-1)
+    far = (fit.points - seen.points).norm(dim=-1) > cfg.detection_restart * body_px
+    if int((far & ok).sum()) < 2:
+        return fit
+    pose = torch.where(ok[:, None], seen.points, fit.points)
+    other = fit_frame(pyr, bank, const, fit_parameters(pose, const), p0, depth, preds, cfg)
+    e_fit = frame_energy(pyr, bank, const, fit.params, p0, depth, preds, cfg)
+    e_other = frame_energy(pyr, bank, const, other.params, p0, depth, preds, cfg)
+    return other if e_other < e_fit else fit
 
 
 def fit_frame_at(pyr, const, params, depth, cfg) -> FrameFit:

@@ -232,3 +232,32 @@ def test_real_jhmdb_and_mediapipe_agree(jhmdb_clip):
     body = jhmdb_to_body(gt)
     idx = list(JHMDB_BODY_INDEX)
     np.testing.assert_allclose(np.linalg.norm(kp.points[:, idx] - body[:, idx], axis=-1), dist)
+
+
+def test_points_json_round_trips_a_track_and_tells_the_formats_apart(tmp_path):
+    from motionprior.io.keypoints2d import load_keypoints_json, load_points_json
+    from motionprior.synth import generate_motion
+    from motionprior.synth.video import render_video
+    from motionprior.tracker import track
+
+    vid = render_video(generate_motion("idle", num_frames=3, rng=np.random.default_rng(0)), image_size=(120, 100),
+                       body_height_px=90)
+    tr = track(vid.frames, vid.points2d[0])
+    kp = load_keypoints_json(tr.save(tmp_path / "track.json"))
+    assert (kp.height, kp.width) == (120, 100) and kp.num_frames == 3
+    assert np.allclose(kp.points, tr.points, atol=1e-3) and np.allclose(kp.confidence, tr.confidence, atol=1e-3)
+    # detections.json of `motionprior detect`: null for an undetected point, rows by frame index
+    doc = {"joint_names": list(JOINT_NAMES), "image_size": [48, 64], "fps": 25.0,
+           "frames": [{"frame": 2, "points": [None] + [[1.0, 2.0]] * 19, "confidence": [0.0] + [0.9] * 19}]}
+    (tmp_path / "det.json").write_text(json.dumps(doc))
+    det = load_points_json(tmp_path / "det.json")
+    assert det.num_frames == 3 and np.isnan(det.points[:2]).all() and np.isnan(det.points[2, 0]).all()
+    assert det.confidence[2, 1] == pytest.approx(0.9) and det.confidence[2, 0] == 0
+    lm = _landmarks(frames=1)
+    mp_doc = {"width": 300, "height": 300, "fps": 30.0, "n_frames": 1, "frames": lm.tolist()}
+    (tmp_path / "mp.json").write_text(json.dumps(mp_doc))
+    assert load_keypoints_json(tmp_path / "mp.json").num_frames == 1
+    doc["joint_names"] = ["pelvis"]
+    (tmp_path / "bad.json").write_text(json.dumps(doc))
+    with pytest.raises(MotionPriorError, match="bad.json.*joint_names"):
+        load_keypoints_json(tmp_path / "bad.json")

@@ -1,0 +1,68 @@
+import numpy as np
+import pytest
+
+from motionprior import MotionPriorError
+from motionprior.io.keypoints2d import Keypoints2D
+from motionprior.skeleton import JOINT_INDEX
+from motionprior.tracker.config import TrackerConfig
+from motionprior.tracker.detections import as_detections
+from motionprior.tracker.track import track
+
+from tests.tracker.test_tracker import _pose, _still_video
+
+
+def test_detections_carry_the_track_through_a_jump_the_image_term_misses():
+    shift = (30.0, -10.0)
+    frames, p0, p1 = _still_video(_pose(1), frames=4, shift=shift)
+    rng = np.random.default_rng(0)
+    det = np.concatenate([p0[None], np.repeat(p1[None], 3, 0)]) + rng.normal(0, 1.5, (4, 20, 2))
+    alone = track(frames, p0)
+    guided = track(frames, p0, detections=det)
+    err_alone = np.linalg.norm(alone.points[-1] - p1, axis=-1).mean()
+    err_guided = np.linalg.norm(guided.points[-1] - p1, axis=-1).mean()
+    assert err_alone > 20.0, err_alone     # the patch fit alone stays near the old place
+    assert err_guided < 2.0, err_guided
+
+
+def test_wrong_detections_drag_little_under_the_robust_penalty():
+    frames, p0, _ = _still_video(_pose(2), frames=5)
+    det = np.repeat(p0[None], 5, 0).copy()
+    bad = [JOINT_INDEX[n] for n in ("l_wrist", "r_knee", "head")]
+    det[1:, bad] += np.array([50.0, -40.0])
+    robust = track(frames, p0, detections=det)
+    quadratic = track(frames, p0, detections=det, detection_robust=0.0)
+    moved = lambda tr: np.linalg.norm(tr.points[:, bad] - p0[bad], axis=-1).max()
+    # the detections are 64 px off in every frame, on a 150 px body
+    assert moved(quadratic) > 40.0, moved(quadratic)
+    assert moved(robust) < 0.1 * 150 and moved(robust) < 0.25 * moved(quadratic), (moved(robust), moved(quadratic))
+
+
+def test_low_confidence_and_missing_detections_are_left_out():
+    pts = np.full((3, 20, 2), 10.0, np.float32)
+    pts[1, 4] = np.nan
+    conf = np.ones((3, 20), np.float32)
+    conf[2, 7] = 0.2
+    kp = Keypoints2D(pts, conf, 64, 48, 30.0, "mem")
+    d = as_detections(kp, 3, (48, 64))
+    cfg = TrackerConfig()
+    p1, p2 = d.prediction(1, 100.0, cfg), d.prediction(2, 100.0, cfg)
+    assert np.isnan(p1.points[4]).all() and np.isfinite(p1.points[5]).all()
+    assert np.isnan(p2.points[7]).all()
+    assert float(p1.sigma[0]) == pytest.approx(cfg.detection_sigma * 100.0)
+    assert d.prediction(1, 100.0, TrackerConfig(detection_weight=0.0)) is None
+    assert as_detections(np.full((3, 20, 2), np.nan), 3, (48, 64)).prediction(0, 100.0, cfg) is None
+
+
+def test_detections_that_do_not_fit_the_video_get_clear_errors(tmp_path):
+    frames, p0, _ = _still_video(_pose(), frames=2)
+    with pytest.raises(MotionPriorError, match="3 frames of detections for a video of 2"):
+        track(frames, p0, detections=np.zeros((3, 20, 2)))
+    with pytest.raises(MotionPriorError, match=r"\(T, 20, 2\)"):
+        track(frames, p0, detections=np.zeros((2, 17, 2)))
+    kp = Keypoints2D(np.zeros((2, 20, 2), np.float32), np.ones((2, 20), np.float32), 640, 480, 30.0, "det.json")
+    with pytest.raises(MotionPriorError, match="640x480 px frames, but the video's are 200x200"):
+        track(frames, p0, detections=kp)
+    with pytest.raises(MotionPriorError, match="not found"):
+        track(frames, p0, detections=tmp_path / "none.json")
+    with pytest.raises(MotionPriorError, match="detection_sigma"):
+        TrackerConfig(detection_sigma=0.0)
