@@ -113,16 +113,19 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     w0 = None if screened is mask else cut_windows(pts, screened, L, cfg.stride)[2]
     hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom, st=st, weights0=w0)
     N, H = hyp.theta.shape
-    snip = hyp.snippet.reshape(N, H, L, NUM_JOINTS, 3)
-    cam = camera_points(snip, hyp.theta, hyp.scale, hyp.offset, cfg.pitch, cfg.roll)
-    path = choose_hypotheses(hyp.objective, transition_costs(cam, starts, cfg.flip_weight))
     ar = torch.arange(N)
+    snip = hyp.snippet.reshape(N, H, L, NUM_JOINTS, 3)
+    # compared at one metric scale, as they are blended below: a hypothesis that trades body
+    # size for camera scale is not a different pose
+    s_cmp = hyp.scale[ar, hyp.objective.argmax(1)].median()
+    cam = camera_points(snip, hyp.theta, hyp.scale, hyp.offset, cfg.pitch, cfg.roll, at_scale=s_cmp)
+    path = choose_hypotheses(hyp.objective, transition_costs(cam, starts, cfg.flip_weight))
     # one metric scale for the sequence (a body does not change size): each window keeps its
     # image, its snippet is resized by s_n / s_ref
     s_n = hyp.scale[ar, path]
     s_ref = s_n.median()
-    chosen = camera_points(snip[ar, path] * (s_n / s_ref)[:, None, None, None], hyp.theta[ar, path],
-                           torch.full_like(s_n, float(s_ref)), hyp.offset[ar, path], cfg.pitch, cfg.roll)
+    chosen = camera_points(snip[ar, path], hyp.theta[ar, path], s_n, hyp.offset[ar, path], cfg.pitch, cfg.roll,
+                           at_scale=s_ref)
     z = align_depths(chosen, starts, cfg.align_depth)
     chosen = chosen.clone()
     chosen[..., 2] += z[:, None, None]

@@ -35,6 +35,9 @@ class ReconstructConfig:
             this many leading directions (cheap: its cost grows with the cube), and only the best
             ``exact_components`` get the full ``exact_dim`` solve.
         exact_components: components per hypothesis given the full solve after that screen.
+        iter_screen_dim: when > 0, the ``exact_iters`` E-steps (they only update the camera and
+            the inlier weights) rank the ``top_components`` in this many leading directions and
+            solve only the best in full; the final E-step is not affected.
         refine_steps: autograd (Adam) steps on the full objective, batched over snippets.
         refine_lr: step size of that refinement.
         closed_form: use the closed-form E/M step; ``False`` is autograd-only MAP (ablation).
@@ -85,6 +88,7 @@ class ReconstructConfig:
     exact_iters: int = 1
     exact_screen_dim: int = 0
     exact_components: int = 2
+    iter_screen_dim: int = 30
     refine_steps: int = 0
     refine_lr: float = 0.01
     closed_form: bool = True
@@ -123,6 +127,7 @@ class ReconstructConfig:
             (self.exact_dim >= 1, f"exact_dim must be >= 1; got {self.exact_dim!r}"),
             (self.exact_screen_dim >= 0, f"exact_screen_dim must be >= 0 (0 = off); got {self.exact_screen_dim!r}"),
             (self.exact_components >= 1, f"exact_components must be >= 1; got {self.exact_components!r}"),
+            (self.iter_screen_dim >= 0, f"iter_screen_dim must be >= 0 (0 = off); got {self.iter_screen_dim!r}"),
             (self.contact_smooth > 0 and self.slide_smooth >= 0,
              f"contact_smooth must be > 0 and slide_smooth >= 0 seconds; got {self.contact_smooth!r}, "
              f"{self.slide_smooth!r}"),

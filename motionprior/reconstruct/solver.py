@@ -49,29 +49,30 @@ def chunks(n: int, size: int):
         yield slice(s, min(n, s + size))
 
 
-def _screen(pt, screen, comps, y, w, theta, scale, offset, cfg, chunk):
-    """The ``cfg.exact_components`` best of ``comps (B, C)`` by the exact E-step in the fewer
-    directions of ``screen`` (:class:`SubspaceTensors`)."""
+def _screen(pt, screen, comps, y, w, theta, scale, offset, cfg, chunk, keep):
+    """The ``keep`` best of ``comps (B, C)`` by the exact E-step in the fewer directions of
+    ``screen`` (:class:`SubspaceTensors`)."""
     lp = torch.cat([pt.log_weights[comps[c]] + exact_posteriors(
         pt, screen, comps[c], y[c], w[c], theta[c], scale[c], offset[c], cfg.sigma, cfg.pitch, cfg.roll).log_evidence
         for c in chunks(y.shape[0], chunk)])
-    return comps.gather(1, lp.topk(cfg.exact_components, dim=1).indices)
+    return comps.gather(1, lp.topk(keep, dim=1).indices)
 
 
-def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, keep_chol=True, screen=None):
+def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, keep_chol=True, screen=None, keep=None):
     """:func:`exact_posteriors` in chunks; keeps each element's best component.
 
     Small chunks keep the ``(chunk, C, d, d)`` precisions in cache (the solve is memory-bound).
 
     With ``screen`` (:class:`SubspaceTensors` of fewer directions), the components are first
-    ranked in that subspace (:func:`_screen`) and only the best ``cfg.exact_components`` are
-    solved in ``st``.
+    ranked in that subspace (:func:`_screen`) and only the best ``keep`` (default
+    ``cfg.exact_components``) are solved in ``st``.
 
     Returns ``(comps (B, C'), log_post (B, C'), snippet (B, P, 3), chol (B, d, d) or None)``.
     """
     B, d = y.shape[0], st.E.shape[-1]
-    if screen is not None and comps.shape[1] > cfg.exact_components:
-        comps = _screen(pt, screen, comps, y, w, theta, scale, offset, cfg, 4 * chunk)
+    keep = cfg.exact_components if keep is None else keep
+    if screen is not None and comps.shape[1] > keep:
+        comps = _screen(pt, screen, comps, y, w, theta, scale, offset, cfg, 4 * chunk, keep)
     lp = torch.empty(comps.shape, dtype=pt.means.dtype)
     snip = torch.empty(B, *pt.means.shape[1:], dtype=pt.means.dtype)
     chol = torch.empty(B, d, d, dtype=pt.means.dtype) if keep_chol else None
@@ -224,12 +225,16 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
             ar = torch.arange(N * H)
     cfg = final_cfg
     comps = comps.gather(1, log_post.topk(min(cfg.top_components, comps.shape[1]), dim=1).indices)
-    screen = None
-    if 0 < cfg.exact_screen_dim < st.E.shape[-1]:
-        screen = prior_tensors(prior, cfg.exact_screen_dim)[2]
-    # exact EM: the dense-covariance E-step, then the camera and the weights again
+    fewer = lambda dim: prior_tensors(prior, dim)[2] if 0 < dim < st.E.shape[-1] else None
+    screen = fewer(cfg.exact_screen_dim)
+    # exact EM: the dense-covariance E-step, then the camera and the weights again; these steps
+    # only move the camera, so one component each, the best in fewer directions, is solved in full
+    iter_screen = fewer(cfg.iter_screen_dim)
+    iter_keep = None if iter_screen is None else 1
+    iter_screen = screen if iter_screen is None else iter_screen
     for _ in range(cfg.exact_iters):
-        _, _, x, _ = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, keep_chol=False, screen=screen)
+        _, _, x, _ = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, keep_chol=False,
+                            screen=iter_screen, keep=iter_keep)
         theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
         if cfg.robust:

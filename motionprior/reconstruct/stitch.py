@@ -14,15 +14,30 @@ def window_weights(length: int, dtype=torch.float64) -> torch.Tensor:
     return torch.minimum(t + 1, length - t)
 
 
-def camera_points(snippet: torch.Tensor, theta, scale, offset, pitch=0.0, roll=0.0) -> torch.Tensor:
+def camera_points(snippet: torch.Tensor, theta, scale, offset, pitch=0.0, roll=0.0, at_scale=None) -> torch.Tensor:
     """Snippets in the camera frame, metres, without the unobservable depth offset.
 
     Args:
         snippet: ``(..., L, J, 3)`` world canonical frame; theta, scale ``(...)``; offset ``(..., 2)``.
+        at_scale: optional one scale (pixels per metre) for all: each snippet is resized by
+            ``scale / at_scale``, so it keeps its image, and snippets fitted with different
+            camera scales (a bigger body further away) compare in one metric size.
 
     Returns:
         ``(..., L, J, 3)``: x, y from the image (``(u - v_u) / s``), z relative to the snippet.
+
+    Example:
+        >>> import torch
+        >>> x = torch.randn(2, 11, 20, 3, dtype=torch.float64)
+        >>> th, v = torch.zeros(2, dtype=torch.float64), torch.zeros(2, 2, dtype=torch.float64)
+        >>> a = camera_points(x, th, torch.tensor([100.0, 100.0], dtype=torch.float64), v)
+        >>> b = camera_points(x * 1.25, th, torch.tensor([80.0, 80.0], dtype=torch.float64), v, at_scale=100.0)
+        >>> bool(torch.allclose(a, b))
+        True
     """
+    if at_scale is not None:
+        snippet = snippet * (scale / at_scale)[..., None, None, None]
+        scale = torch.full_like(scale, float(at_scale))
     R = world_to_camera(theta, pitch, roll)
     cam = torch.einsum("...ik,...ljk->...lji", R, snippet)
     shift = torch.zeros(*offset.shape[:-1], 3, dtype=cam.dtype, device=cam.device)

@@ -112,6 +112,32 @@ def test_reconstruct_beats_flat_without_flips(synth, walk):
     torch.testing.assert_close(res.responsibilities.sum(1), torch.ones(len(res.theta), dtype=F64))
 
 
+def test_iter_screen_solves_one_component_in_full_and_changes_little(synth, walk, monkeypatch):
+    import importlib
+
+    solver = importlib.import_module("motionprior.reconstruct.solver")
+    prior, _, _ = synth
+    y, true_cam = walk
+    calls = []
+    real = solver.exact_posteriors
+
+    def spy(pt, st, comps, *args, **kw):
+        calls.append((st.E.shape[-1], comps.shape[1]))
+        return real(pt, st, comps, *args, **kw)
+
+    monkeypatch.setattr(solver, "exact_posteriors", spy)
+    opts = dict(ground_contact=False, exact_dim=60, top_components=4, exact_iters=1)
+    screened = reconstruct(y, prior, iter_screen_dim=12, **opts)
+    first = {c for c in calls}
+    calls.clear()
+    full = reconstruct(y, prior, iter_screen_dim=0, **opts)
+    # the camera step: 4 components ranked in 12 directions, one solved in 60; the last: 4 in 60
+    assert first == {(12, 4), (60, 1), (60, 4)}, first
+    assert set(calls) == {(60, 4)}, set(calls)
+    a, b = (float(p_mpjpe(r.joints3d.double(), true_cam)) for r in (screened, full))
+    assert a < 1.2 * b + 0.005, (a, b)
+
+
 def test_missing_points_ignore_their_values(synth, walk):
     prior, _, _ = synth
     y, _ = walk
@@ -156,6 +182,25 @@ def test_stitching_is_exact_on_identical_overlaps():
     out, var = blend(windows, starts, 30, torch.zeros(5, 11, 20, dtype=F64))
     torch.testing.assert_close(out, seq)
     torch.testing.assert_close(var, torch.zeros(30, 20, dtype=F64))
+
+
+def test_the_hypothesis_choice_compares_windows_at_one_metric_scale():
+    from motionprior.reconstruct.stitch import camera_points, transition_costs
+
+    # two windows of one walk; the second window's hypothesis 1 is the same images explained by
+    # a body 20 % bigger and further away (scale / 1.2): the same pose, not a flip
+    m = generate_motion("walk", rng=np.random.default_rng(4), num_frames=13)
+    X = torch.as_tensor(m.joints, dtype=F64)
+    snip = torch.stack([X[0:11], X[2:13]])[:, None].repeat(1, 2, 1, 1, 1)      # (N=2, H=2, L, J, 3)
+    snip[1, 1] *= 1.2
+    theta = torch.full((2, 2), 0.7, dtype=F64)
+    scale = torch.tensor([[150.0, 150.0], [150.0, 125.0]], dtype=F64)
+    offset = torch.tensor([320.0, 240.0], dtype=F64).expand(2, 2, 2)
+    starts = torch.tensor([0, 2])
+    raw = transition_costs(camera_points(snip, theta, scale, offset), starts, 50.0)[0]
+    one = transition_costs(camera_points(snip, theta, scale, offset, at_scale=150.0), starts, 50.0)[0]
+    assert float(one[0, 0]) < 1e-9 and float(one[0, 1]) < 1e-9
+    assert float(raw[0, 1]) > 100.0      # per-window scales make it look like another pose
 
 
 def test_short_sequences_are_reconstructed(synth, walk):
