@@ -22,7 +22,7 @@ closed_form: true     # false = autograd-only MAP (ablation; needs refine_steps 
 align_depth: true
 smooth_s: 0.0         # s: Gaussian smoothing of the stitched joints (0 = off): less jitter, a little less accuracy
 fix_bone_lengths: true  # hold every bone at its median length over the sequence
-flip_weight: 50.0     # nats per m^2 of disagreement between overlapping snippets
+flip_weight: 100.0    # nats per m^2 of disagreement between overlapping snippets
 ground_contact: true
 fix_sliding: true     # also remove planted feet's sliding in the ground plane
 contact_smooth: 0.05  # s: smoothness time scale of the depth-slip correction

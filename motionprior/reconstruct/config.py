@@ -95,7 +95,7 @@ class ReconstructConfig:
     align_depth: bool = True
     fix_bone_lengths: bool = True
     smooth_s: float = 0.0
-    flip_weight: float = 50.0
+    flip_weight: float = 100.0
     ground_contact: bool = True
     fix_sliding: bool = True
     contact_smooth: float = 0.05
