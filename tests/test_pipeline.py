@@ -103,6 +103,17 @@ def test_cli_reconstruct_end_to_end_and_bad_input(prior, clip, tmp_path, capsys)
         assert not (o.is_dir() and any(o.iterdir())), name
 
 
+def test_reconstruct_video_passes_detections_to_the_tracker(prior, clip):
+    _, vid = clip
+    bad = vid.points2d.copy()
+    bad[4:] += 25.0                   # detections that disagree with the video from frame 4 on
+    guided = mp.reconstruct_video(vid.frames, vid.points2d[0], prior, detections=bad)
+    plain = mp.reconstruct_video(vid.frames, vid.points2d[0], prior)
+    moved = np.linalg.norm(guided.track.points[-1] - plain.track.points[-1], axis=-1).mean()
+    assert moved > 5.0, moved          # the tracker heard them
+    assert guided.joints3d.shape == plain.joints3d.shape
+
+
 def test_cli_track_favours_detections(clip, tmp_path, capsys):
     _, vid = clip
     video = write_video(tmp_path / "clip.mp4", vid.frames, 24.0)
