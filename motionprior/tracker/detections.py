@@ -52,6 +52,25 @@ class Detections:
                           cfg.detection_weight, cfg.detection_robust or None)
 
 
+def confirmed_confidence(confidence: torch.Tensor, points: torch.Tensor, seen: Prediction | None,
+                         detection_confidence: np.ndarray, cfg: TrackerConfig) -> torch.Tensor:
+    """A tracked point's confidence ``(J,)``, raised where a detection confirms it.
+
+    Two sources that agree make a point surer than either: the confidence becomes at least the
+    detection's, times ``exp(-d^2 / (2 (r s)^2))`` for a distance ``d`` between the tracked and
+    detected point, ``s`` the detection's spread and ``r = max(1, cfg.detection_robust)``. A
+    detection that disagrees lowers nothing (the image may be right).
+    """
+    if seen is None:
+        return confidence
+    ok = torch.isfinite(seen.points).all(-1)
+    d = (points - torch.nan_to_num(seen.points)).norm(dim=-1)
+    r = max(1.0, cfg.detection_robust)
+    agree = torch.exp(-0.5 * (d / (r * seen.sigma)) ** 2)
+    det = torch.as_tensor(detection_confidence, dtype=confidence.dtype)
+    return torch.where(ok, torch.maximum(confidence, det * agree), confidence)
+
+
 def as_detections(detections, num_frames: int, image_size: tuple[int, int]) -> Detections:
     """Check and convert detections for a video of ``num_frames`` frames of ``image_size (H, W)``.
 

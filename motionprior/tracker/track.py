@@ -15,7 +15,7 @@ from ..skeleton import NUM_JOINTS
 from .appearance import TemplateBank
 from .body import PART_END, PART_START, constants_from_points, fit_parameters
 from .config import TrackerConfig
-from .detections import as_detections
+from .detections import as_detections, confirmed_confidence
 from .feedback import forecast
 from .fit import FrameFit, Prediction, evaluate_frame, fit_frame, frame_energy, order_scores
 from .init import InitPose, complete_pose, init_from_array, read_init
@@ -156,6 +156,8 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
             fit = _restart_from_detections(fit, seen, pyr, bank, const, p0, depth, preds, body_px, cfg)
         part_conf, conf = _confidence(fit, cfg)
         bank.add(fit.appearance, fit.support, quality=part_conf)
+        if seen is not None:
+            conf = confirmed_confidence(conf, fit.points, seen, det.confidence[t], cfg)
         fits.append(fit)
         depths.append(depth)
         confs.append(conf)

@@ -66,3 +66,23 @@ def test_detections_that_do_not_fit_the_video_get_clear_errors(tmp_path):
         track(frames, p0, detections=tmp_path / "none.json")
     with pytest.raises(MotionPriorError, match="detection_sigma"):
         TrackerConfig(detection_sigma=0.0)
+
+
+def test_a_confirming_detection_raises_confidence_and_a_disagreeing_one_lowers_nothing():
+    from motionprior.tracker.detections import confirmed_confidence
+    from motionprior.tracker.fit import Prediction
+    import torch
+
+    cfg = TrackerConfig()
+    pts = torch.zeros(20, 2)
+    det = pts.clone()
+    det[1] += torch.tensor([3.0, 0.0])      # 1 sigma off
+    det[2] += torch.tensor([60.0, 0.0])     # 20 sigmas off
+    det[3] = float("nan")                   # not detected
+    seen = Prediction(det, torch.full((20,), 3.0), cfg.detection_weight, cfg.detection_robust)
+    conf = torch.full((20,), 0.3)
+    out = confirmed_confidence(conf, pts, seen, np.full(20, 0.9, np.float32), cfg)
+    assert float(out[0]) == pytest.approx(0.9)
+    assert 0.8 < float(out[1]) < 0.9        # exp(-1 / 18) of 0.9
+    assert float(out[2]) == pytest.approx(0.3) and float(out[3]) == pytest.approx(0.3)
+    assert confirmed_confidence(conf, pts, None, np.ones(20), cfg) is conf
