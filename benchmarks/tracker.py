@@ -135,26 +135,27 @@ def run_jhmdb(prior, root: Path) -> None:
     print("|---|---|---|---|---|")
     results = {m: track(frames, init, prior=prior, **o) for m, o in METHODS.items()}
     labels = sorted((clip / "pseudo_labels").glob("*.mediapipe_pose_full.json"))
-    if labels:  # beyond the paper: the detector's points as a second opinion
-        results["full + mediapipe detections"] = track(frames, init, prior=prior, detections=labels[0])
+    mediapipe = load_mediapipe_json(labels[0]) if labels else None
+    if mediapipe is not None:  # beyond the paper: the detector's points as a second opinion
+        results["full + mediapipe detections"] = track(frames, init, prior=prior, detections=mediapipe)
     t0 = time.perf_counter()
     lk = lucas_kanade(frames, init)
     lk_fps = len(lk) / (time.perf_counter() - t0)
     rows = [(m, r.points, f"{r.num_frames / r.seconds:.1f}") for m, r in results.items()]
     rows.append(("lucas_kanade", lk, f"{lk_fps:.1f}"))
-    if labels:  # a detector's error under the same conventions: what the annotation allows
-        rows.append(("mediapipe_pseudo_labels (reference)", load_mediapipe_json(labels[0]).points, "–"))
+    if mediapipe is not None:  # a detector's error under the same conventions: what the annotation allows
+        rows.append(("mediapipe_pseudo_labels (reference)", mediapipe.points, "–"))
+    errors = {}
     for method, pts, fps in rows:
-        err = np.linalg.norm(pts[:, idx] - gt, axis=-1)                  # (T, 15)
+        err = errors[method] = np.linalg.norm(pts[:, idx] - gt, axis=-1)   # (T, 15)
         med = 100 * np.nanmedian(err / height[:, None])
         pck = 100 * (err <= 0.2 * torso[:, None]).mean()
         pck_box = 100 * (err <= 0.2 * box[:, None]).mean()
         print(f"| {method} | {med:.1f} | {pck:.1f} | {pck_box:.1f} | {fps} |", flush=True)
-    if labels:
+    if mediapipe is not None:
         print("\nPCK@0.2 per JHMDB joint, full tracker / MediaPipe pseudo-labels:")
-        for name, pts in (("full", rows[0][1]), ("mediapipe", rows[-1][1])):
-            err = np.linalg.norm(pts[:, idx] - gt, axis=-1)
-            pj = 100 * (err <= 0.2 * torso[:, None]).mean(0)
+        for name, method in (("full", "full"), ("mediapipe", rows[-1][0])):
+            pj = 100 * (errors[method] <= 0.2 * torso[:, None]).mean(0)
             print(f"  {name:<10}" + " ".join(f"{n} {v:.0f}" for n, v in zip(JHMDB_JOINTS, pj)))
 
 

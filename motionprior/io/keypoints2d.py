@@ -253,7 +253,10 @@ def load_mediapipe_json(path: str | os.PathLike) -> Keypoints2D:
         ((412, 20, 2), 1280, 720)
     """
     path = Path(path)
-    data = _read_json(path)
+    return _mediapipe_from_json(_read_json(path), path)
+
+
+def _mediapipe_from_json(data, path: Path) -> Keypoints2D:
     if not isinstance(data, dict):
         raise MotionPriorError(
             f"{path}: expected a JSON object with keys width, height, fps, n_frames, frames; "
@@ -316,7 +319,10 @@ def load_points_json(path: str | os.PathLike) -> Keypoints2D:
         a :class:`Keypoints2D` with one row per video frame, up to the last listed one.
     """
     path = Path(path)
-    data = _read_json(path)
+    return _points_from_json(_read_json(path), path)
+
+
+def _points_from_json(data, path: Path) -> Keypoints2D:
     need = ("joint_names", "image_size", "fps", "frames")
     if not isinstance(data, dict) or any(k not in data for k in need):
         raise MotionPriorError(f"{path}: expected a JSON object with keys {list(need)} (motionprior's 2D points)")
@@ -359,10 +365,11 @@ def load_points_json(path: str | os.PathLike) -> Keypoints2D:
 def load_keypoints_json(path: str | os.PathLike) -> Keypoints2D:
     """A 2D points file of either kind: MediaPipe Pose output (:func:`load_mediapipe_json`) or
     motionprior's own (:func:`load_points_json`), told apart by its ``joint_names`` key."""
-    data = _read_json(Path(path))
+    path = Path(path)
+    data = _read_json(path)
     if isinstance(data, dict) and "joint_names" in data:
-        return load_points_json(path)
-    return load_mediapipe_json(path)
+        return _points_from_json(data, path)
+    return _mediapipe_from_json(data, path)
 
 
 def load_jhmdb_joints(path: str | os.PathLike) -> np.ndarray:

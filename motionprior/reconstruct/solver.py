@@ -229,9 +229,9 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     screen = fewer(cfg.exact_screen_dim)
     # exact EM: the dense-covariance E-step, then the camera and the weights again; these steps
     # only move the camera, so one component each, the best in fewer directions, is solved in full
-    iter_screen = fewer(cfg.iter_screen_dim)
-    iter_keep = None if iter_screen is None else 1
-    iter_screen = screen if iter_screen is None else iter_screen
+    iter_screen, iter_keep = fewer(cfg.iter_screen_dim), 1
+    if iter_screen is None:
+        iter_screen, iter_keep = screen, None
     for _ in range(cfg.exact_iters):
         _, _, x, _ = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, keep_chol=False,
                             screen=iter_screen, keep=iter_keep)
