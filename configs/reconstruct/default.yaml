@@ -21,6 +21,9 @@ refine_lr: 0.01
 closed_form: true     # false = autograd-only MAP (ablation; needs refine_steps > 0)
 align_depth: true
 smooth_s: 0.0         # s: Gaussian smoothing of the stitched joints (0 = off): less jitter, a little less accuracy
+depth_smooth_s: 0.1   # s: Gaussian smoothing of the depth alone (0 = off): fewer depth flips between windows
+restore_detail: true  # give back the 2D detail the prior smooths over, as far as the input's measured noise allows
+detail_band_s: 0.133  # s: the Gaussian that splits that residual into a slow and a fast band
 fix_bone_lengths: true  # hold every bone at its median length over the sequence
 flip_weight: 100.0    # nats per m^2 of disagreement between overlapping snippets
 ground_contact: true

@@ -12,6 +12,7 @@ from ..skeleton import JOINT_NAMES, NUM_JOINTS
 from .config import ReconstructConfig
 from .bones import fix_bone_lengths
 from .contact import gaussian_smooth
+from .image_detail import restore_image_detail
 from .exact import exact_point_variance
 from .outliers import temporal_outliers
 from .posterior import derived, prior_tensors
@@ -98,6 +99,7 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
         pts = torch.cat([pts, torch.full((T_pad - T, NUM_JOINTS, 2), float("nan"), dtype=pts.dtype)])
         mask = torch.cat([mask, torch.zeros(T_pad - T, NUM_JOINTS, dtype=torch.bool)])
     pt, mom, st = prior_tensors(prior, cfg.exact_dim)
+    observed = pts
     screened = mask
     if cfg.robust and cfg.outlier_screen > 0:
         screened = mask & ~temporal_outliers(pts, mask, cfg.outlier_screen)
@@ -137,8 +139,14 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     joints = joints - torch.tensor([0.0, 0.0, float(joints[:, 0, 2].mean())], dtype=joints.dtype)
     if adapt:
         joints = rescale_bones(joints, factors, ref)
+    detail = None
+    if cfg.restore_detail:
+        joints, detail = restore_image_detail(joints, observed, mask, inlier, float(s_ref),
+                                              cfg.detail_band_s * prior.layout.fps)
     if cfg.smooth_s > 0:
         joints = gaussian_smooth(joints, cfg.smooth_s * prior.layout.fps)
+    if cfg.depth_smooth_s > 0:  # depth is the prior's guess; x and y stay with the image
+        joints = torch.cat([joints[..., :2], gaussian_smooth(joints[..., 2:], cfg.depth_smooth_s * prior.layout.fps)], -1)
     if cfg.fix_bone_lengths:
         joints = fix_bone_lengths(joints[:T], joint_var[:T])
     contacts = None
@@ -151,7 +159,7 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
         window_starts=starts, component=hyp.component[ar, path],
         responsibilities=hyp.responsibilities[ar, path], inlier_prob=inlier[:T].float(),
         snippet_log_posterior=obj, log_posterior=float(obj.sum()), contacts=contacts,
-        fps=float(prior.layout.fps), config=cfg, bone_factors=factors.float())
+        fps=float(prior.layout.fps), config=cfg, bone_factors=factors.float(), detail=detail)
 
 
 def _ground_contact(joints: torch.Tensor, fps: float, cfg: ReconstructConfig):
@@ -169,3 +177,4 @@ def _ground_contact(joints: torch.Tensor, fps: float, cfg: ReconstructConfig):
     if cfg.lock_feet:
         fixed = lock_feet(fixed, contacts, fps, up=up, blend=cfg.lock_blend)
     return fixed.to(joints.dtype), contacts
+

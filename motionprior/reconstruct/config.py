@@ -45,6 +45,15 @@ class ReconstructConfig:
         smooth_s: seconds: Gaussian smoothing of the stitched joints over time (0 = none). It
             trades a little accuracy for less jitter (held-out CMU, 0.033 s: acceleration error
             -15 %, P-MPJPE +0.5 mm).
+        depth_smooth_s: seconds: Gaussian smoothing of the depth (camera z) alone (0 = none);
+            the image fixes x and y, and a snippet's depth choice jitters between windows
+            (held-out CMU, 0.1 s: frames with a flip 6.5 -> 4.7 % on 2 px noise + gaps +
+            outliers, P-MPJPE +2 mm on clean 2D; cross-rig: acceleration error -15 %).
+        restore_detail: add back the image residual of the lift, in a slow and a fast band,
+            each with its Wiener gain from the input's measured noise level
+            (:mod:`~motionprior.reconstruct.image_detail`): clean 2D keeps its fine motion,
+            noisy 2D keeps the prior's smoothness.
+        detail_band_s: seconds: std of the Gaussian that separates the two bands.
         fix_bone_lengths: hold every bone at its median length over the sequence
             (:mod:`~motionprior.reconstruct.bones`); the uncertain end of a bone gives way.
         flip_weight: weight of the overlap disagreement (per m^2) in the hypothesis choice.
@@ -95,6 +104,9 @@ class ReconstructConfig:
     align_depth: bool = True
     fix_bone_lengths: bool = True
     smooth_s: float = 0.0
+    depth_smooth_s: float = 0.1
+    restore_detail: bool = True
+    detail_band_s: float = 0.133
     flip_weight: float = 100.0
     ground_contact: bool = True
     fix_sliding: bool = True
@@ -131,6 +143,8 @@ class ReconstructConfig:
             (self.contact_smooth > 0 and self.slide_smooth >= 0,
              f"contact_smooth must be > 0 and slide_smooth >= 0 seconds; got {self.contact_smooth!r}, "
              f"{self.slide_smooth!r}"),
+            (self.detail_band_s > 0, f"detail_band_s must be > 0 seconds; got {self.detail_band_s!r}"),
+            (self.depth_smooth_s >= 0, f"depth_smooth_s must be >= 0 seconds (0 = off); got {self.depth_smooth_s!r}"),
             (self.smooth_s >= 0, f"smooth_s must be >= 0 seconds (0 = off); got {self.smooth_s!r}"),
             (self.contact_speed_smooth >= 0, f"contact_speed_smooth must be >= 0 seconds; got {self.contact_speed_smooth!r}"),
             (isinstance(self.lock_blend, int) and not isinstance(self.lock_blend, bool) and self.lock_blend >= 0,

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import torch
 
 from ..camera import projection_matrix
-from .posterior import PriorTensors, flagged_points
+from .posterior import PriorTensors, flagged_points, gaussian_solve
 
 #: Weights within this of 1 count as 1; smaller ones (missing, outliers) get an exact correction.
 WEIGHT_TOL = 1e-3
@@ -155,15 +155,13 @@ def exact_posteriors(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor,
     Xi += ((inv * s[:, None, None] ** 2) * img)[:, None]                             # in place: Xi is big
     b = inv * s[:, None, None] * (Ez[:, None] - s[:, None, None] * Emu)             # (B, C, d)
     quad = inv * (yy[:, None] - 2 * s[:, None] * zmu + s[:, None] ** 2 * mumu)
-    L = torch.linalg.cholesky(Xi)
-    u = torch.linalg.solve_triangular(L, b[..., None], upper=False)
-    c = torch.linalg.solve_triangular(L.transpose(-1, -2), u, upper=True)[..., 0]
+    L, c, bc = gaussian_solve(Xi, b)
     on = w > 0
     n_obs = 2.0 * on.to(dt).sum(1)
     logdet_noise = 2.0 * torch.where(on, torch.log(sigma ** 2 / w.clamp_min(1e-300)), torch.zeros_like(w)).sum(1)
     logdet = logdet_noise[:, None] + st.logdet_cov[comps] + 2.0 * torch.log(
         torch.diagonal(L, dim1=-2, dim2=-1)).sum(-1)
-    log_evidence = -0.5 * (quad - (u[..., 0] ** 2).sum(-1) + logdet + n_obs[:, None] * math.log(2 * math.pi))
+    log_evidence = -0.5 * (quad - bc + logdet + n_obs[:, None] * math.log(2 * math.pi))
     return ExactPosterior(c, log_evidence, L)
 
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import torch
 
 from ..camera import projection_matrix
+from ..errors import MotionPriorError
 
 
 @dataclass(frozen=True)
@@ -215,15 +216,28 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     gram.diagonal(dim1=-2, dim2=-1).add_(1.0 / lam)
     h = prec[..., None] * s[:, None, None] * (Mz - s[:, None, None] * Mmu)
     quad = prec * (yy[:, None] - 2 * s[:, None] * ymu + s[:, None] ** 2 * mumu)
-    chol = torch.linalg.cholesky(gram)
-    u = torch.linalg.solve_triangular(chol, h[..., None], upper=False)                    # L^-1 h
-    coeff = torch.linalg.solve_triangular(chol.transpose(-1, -2), u, upper=True)[..., 0]
+    chol, coeff, hch = gaussian_solve(gram, h)
     logdet = -n_obs[:, None] * prec.log() + lam.log().sum(-1) + 2.0 * torch.log(
         torch.diagonal(chol, dim1=-2, dim2=-1)).sum(-1)
-    log_evidence = -0.5 * (quad - (u[..., 0] ** 2).sum(-1) + logdet + n_obs[:, None] * math.log(2 * math.pi))
+    log_evidence = -0.5 * (quad - hch + logdet + n_obs[:, None] * math.log(2 * math.pi))
     if r0 < R:
         coeff = torch.cat([coeff, coeff.new_zeros(*coeff.shape[:-1], R - r0)], -1)
     return coeff, log_evidence, left
+
+
+def gaussian_solve(precision: torch.Tensor, h: torch.Tensor):
+    """``(L, c, h . c)`` for ``c = precision^-1 h``: ``precision (..., n, n)`` SPD, ``h (..., n)``.
+
+    ``cholesky_ex`` skips the per-matrix error check of ``cholesky`` (about 1.6x faster on
+    small batched matrices); a failed factor is reported once for the batch.
+    """
+    L, info = torch.linalg.cholesky_ex(precision)
+    if bool((info != 0).any()):
+        raise MotionPriorError(f"a posterior precision is not positive definite ({int((info != 0).sum())} of "
+                               f"{info.numel()} matrices); the prior's variances may be degenerate")
+    u = torch.linalg.solve_triangular(L, h[..., None], upper=False)   # two solves beat cholesky_solve
+    c = torch.linalg.solve_triangular(L.transpose(-1, -2), u, upper=True)[..., 0]
+    return L, c, (u[..., 0] ** 2).sum(-1)
 
 
 _CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()

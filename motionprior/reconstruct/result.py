@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import torch
 
 from .config import ReconstructConfig
+from .image_detail import DetailGains
 
 
 @dataclass
@@ -33,6 +34,9 @@ class Reconstruction:
         bone_factors: ``(J,)`` ratio of each bone (joint to parent) of the 2D source to the
             prior's, given back to ``joints3d`` (all 1 with ``adapt_proportions=False``).
         config: the options used.
+        detail: the input's measured noise level and the gains with which the image detail
+            was given back (:class:`~motionprior.reconstruct.image_detail.DetailGains`), or
+            ``None`` with ``restore_detail=False``.
     """
 
     joints3d: torch.Tensor
@@ -50,6 +54,7 @@ class Reconstruction:
     fps: float
     config: ReconstructConfig
     bone_factors: torch.Tensor | None = None
+    detail: DetailGains | None = None
 
     @property
     def num_frames(self) -> int:
