@@ -410,3 +410,38 @@ def test_exact_screen_solves_the_screens_best_components_in_full(synth):
     torch.testing.assert_close(chol, full.chol[ar, best])
     with pytest.raises(MotionPriorError, match="exact_components"):
         ReconstructConfig(exact_components=0)
+
+
+def _xy_error(res, true_cam):
+    true_xy = true_cam[..., :2] + torch.tensor([320.0, 240.0], dtype=F64) / 150.0
+    ours = res.joints3d[..., :2].double()
+    k = (ours * true_xy).sum() / (ours * ours).sum()
+    return float((k * ours - true_xy).norm(dim=-1).mean())
+
+
+def test_clean_2d_gets_its_detail_back_and_noisy_2d_does_not(synth, walk):
+    prior, _, _ = synth
+    y, true_cam = walk
+    opts = dict(ground_contact=False, fix_bone_lengths=False)
+    off = reconstruct(y, prior, restore_detail=False, **opts)
+    on = reconstruct(y, prior, **opts)
+    assert on.detail is not None and off.detail is None
+    assert on.detail.noise_px < 0.5 and on.detail.slow > 0.5
+    assert _xy_error(on, true_cam) < 0.5 * _xy_error(off, true_cam)
+    g = torch.Generator().manual_seed(0)
+    noisy = y + 3.0 * torch.randn(y.shape, dtype=y.dtype, generator=g)
+    res = reconstruct(noisy, prior, **opts)
+    assert 2.4 < res.detail.noise_px < 3.6 and res.detail.fast < 0.1
+
+
+def test_depth_smoothing_moves_depth_only(synth, walk):
+    prior, _, _ = synth
+    y, _ = walk
+    opts = dict(ground_contact=False, fix_bone_lengths=False, restore_detail=False)
+    raw = reconstruct(y, prior, depth_smooth_s=0.0, **opts).joints3d.double()
+    smooth = reconstruct(y, prior, depth_smooth_s=0.1, **opts).joints3d.double()
+    torch.testing.assert_close(raw[..., :2], smooth[..., :2])
+    acc = lambda z: (z[2:] - 2 * z[1:-1] + z[:-2]).abs().mean()
+    assert acc(smooth[..., 2]) < 0.8 * acc(raw[..., 2])
+    with pytest.raises(MotionPriorError, match="depth_smooth_s"):
+        reconstruct(y, prior, depth_smooth_s=-1.0)
