@@ -138,6 +138,7 @@ def cmd_detect(args) -> None:
 
     from .atomic import atomic_write, atomic_write_json
     from .detect import detect_video
+    from .io.keypoints2d import points_json
     from .io.video import read_video
     from .outputs import check_writable
     from .tracker.init import init_from_keypoints
@@ -147,10 +148,8 @@ def cmd_detect(args) -> None:
     out = check_writable(args.out)
     kp = detect_video(frames, progress=not args.quiet)
     init = init_from_keypoints(kp, frame=args.frame, min_confidence=args.min_confidence)
-    doc = {"joint_names": list(JOINT_NAMES), "image_size": [kp.height, kp.width], "fps": fps,
-           "detector": "mediapipe pose 0.10.21 (pose_landmark_full)",
-           "frames": [{"frame": t, "points": np.where(np.isfinite(p), np.round(p, 3), None).tolist(),
-                       "confidence": np.round(c, 3).tolist()} for t, (p, c) in enumerate(zip(kp.points, kp.confidence))]}
+    doc = points_json(kp.points, kp.confidence, range(kp.num_frames), (kp.height, kp.width), fps,
+                      detector="mediapipe pose 0.10.21 (pose_landmark_full)")
     written = [atomic_write_json(out / "detections.json", doc), atomic_write_json(out / "init.json", init, indent=1)]
     if args.prior:
         from .io.bvh_export import write_bvh

@@ -307,6 +307,28 @@ def _mediapipe_from_json(data, path: Path) -> Keypoints2D:
                        video if isinstance(video, str) else None)
 
 
+def points_json(points: np.ndarray, confidence: np.ndarray, frames, image_size, fps: float, **extra) -> dict:
+    """The JSON document of motionprior's own 2D points file, which :func:`load_points_json` reads.
+
+    Args:
+        points: ``(T, J, 2)`` pixels (non-finite: missing, written as ``null``).
+        confidence: ``(T, J)`` in [0, 1].
+        frames: ``(T,)`` the video frame of every row.
+        image_size: ``(H, W)`` pixels.
+        fps: frame rate.
+        extra: more top-level keys (e.g. ``detector``).
+
+    Example:
+        >>> doc = points_json(np.zeros((1, 20, 2)), np.ones((1, 20)), [4], (240, 320), 30.0)
+        >>> doc["image_size"], doc["frames"][0]["frame"], len(doc["frames"][0]["points"])
+        ([240, 320], 4, 20)
+    """
+    rows = [{"frame": int(t), "points": np.where(np.isfinite(p), np.round(p, 3), None).tolist(),
+             "confidence": np.round(c, 3).tolist()} for t, p, c in zip(frames, points, confidence)]
+    return {"joint_names": list(JOINT_NAMES), "image_size": [int(v) for v in image_size], "fps": float(fps),
+            **extra, "frames": rows}
+
+
 def load_points_json(path: str | os.PathLike) -> Keypoints2D:
     """Read motionprior's own 2D points file: ``detections.json`` of ``motionprior detect`` or
     ``track.json`` of :meth:`~motionprior.tracker.Track.save`.

@@ -146,7 +146,8 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     if cfg.smooth_s > 0:
         joints = gaussian_smooth(joints, cfg.smooth_s * prior.layout.fps)
     if cfg.depth_smooth_s > 0:  # depth is the prior's guess; x and y stay with the image
-        joints = torch.cat([joints[..., :2], gaussian_smooth(joints[..., 2:], cfg.depth_smooth_s * prior.layout.fps)], -1)
+        z = gaussian_smooth(joints[..., 2:], cfg.depth_smooth_s * prior.layout.fps)
+        joints = torch.cat([joints[..., :2], z], -1)
     if cfg.fix_bone_lengths:
         joints = fix_bone_lengths(joints[:T], joint_var[:T])
     contacts = None
@@ -177,4 +178,3 @@ def _ground_contact(joints: torch.Tensor, fps: float, cfg: ReconstructConfig):
     if cfg.lock_feet:
         fixed = lock_feet(fixed, contacts, fps, up=up, blend=cfg.lock_blend)
     return fixed.to(joints.dtype), contacts
-

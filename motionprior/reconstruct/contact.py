@@ -200,14 +200,19 @@ def skating(joints3d, contacts, fps: float, up=LEVEL_UP) -> float:
     return float(foot_skating(j @ _up_frame(u).T, c, fps, up=1))
 
 
+def gaussian_kernel(sigma: float, dtype=torch.float64) -> torch.Tensor:
+    """The normalised taps ``(2 r + 1,)`` of :func:`gaussian_smooth`, ``r = ceil(3 sigma)`` frames."""
+    radius = max(1, int(math.ceil(3.0 * sigma)))
+    w = torch.exp(-0.5 * (torch.arange(-radius, radius + 1, dtype=dtype) / sigma) ** 2)
+    return w / w.sum()
+
+
 def gaussian_smooth(x: torch.Tensor, sigma: float) -> torch.Tensor:
     """Smooth ``(T, ...)`` along time with a Gaussian of ``sigma`` frames (edge-replicated)."""
     if sigma <= 0 or x.shape[0] < 2:
         return x
-    radius = max(1, int(math.ceil(3.0 * sigma)))
-    k = torch.arange(-radius, radius + 1, dtype=x.dtype)
-    w = torch.exp(-0.5 * (k / sigma) ** 2)
-    w = w / w.sum()
+    w = gaussian_kernel(sigma, x.dtype)
+    radius = len(w) // 2
     T = x.shape[0]
     flat = x.reshape(T, -1).T[:, None, :]  # (C, 1, T)
     flat = torch.nn.functional.pad(flat, (radius, radius), mode="replicate")

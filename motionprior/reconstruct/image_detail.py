@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import torch
 
-from .contact import gaussian_smooth
+from .contact import gaussian_kernel, gaussian_smooth
 
 
 def input_noise_level(points: torch.Tensor, mask: torch.Tensor) -> float:
@@ -105,19 +105,18 @@ def restore_image_detail(joints: torch.Tensor, points: torch.Tensor, mask: torch
     slow = gaussian_smooth(resid, band) / gaussian_smooth(w, band).clamp_min(1e-6)
     fast = torch.where(seen[..., None], resid - slow, torch.zeros_like(resid))
     noise = input_noise_level(points, mask)
-    radius = max(1, int(math.ceil(3.0 * band)))
-    k = torch.exp(-0.5 * (torch.arange(-radius, radius + 1, dtype=torch.float64) / band) ** 2)
-    k = k / k.sum()
+    k = gaussian_kernel(band)
     share_slow = float((k * k).sum())                       # white noise's share in each band
-    share_fast = 1.0 - 2.0 * float(k[radius]) + share_slow
-
-    def gain(band_resid: torch.Tensor, share: float) -> float:
-        if not bool(seen.any()) or not math.isfinite(noise):
-            return 0.0
-        var = float((band_resid[seen] ** 2).mean()) / 2.0
-        return max(0.0, 1.0 - noise ** 2 * share / max(var, 1e-12))
-
-    g_slow, g_fast = gain(slow, share_slow), gain(fast, share_fast)
+    share_fast = 1.0 - 2.0 * float(k[len(k) // 2]) + share_slow
+    g_slow = g_fast = 0.0
+    if bool(seen.any()) and math.isfinite(noise):
+        g_slow, g_fast = _wiener_gain(slow[seen], noise, share_slow), _wiener_gain(fast[seen], noise, share_fast)
     out = joints.clone()
     out[..., :2] += (g_slow * slow + g_fast * fast) / scale
     return out, DetailGains(noise, g_slow, g_fast)
+
+
+def _wiener_gain(resid: torch.Tensor, noise: float, share: float) -> float:
+    """``1 - noise variance / band variance`` of a band's residuals ``(n, 2)`` pixels, at least 0."""
+    var = float((resid ** 2).mean()) / 2.0
+    return max(0.0, 1.0 - noise ** 2 * share / max(var, 1e-12))

@@ -66,9 +66,9 @@ class Track:
                           fps=np.array(self.fps), joint_names=np.array(JOINT_NAMES))
             return atomic_write(path, lambda tmp: np.savez_compressed(tmp, **arrays), suffix=".npz")
         if path.suffix == ".json":
-            doc = {"joint_names": list(JOINT_NAMES), "image_size": list(self.image_size), "fps": self.fps,
-                   "frames": [{"frame": int(f), "points": np.round(p, 3).tolist(), "confidence": np.round(c, 3).tolist()}
-                              for f, p, c in zip(self.frames, self.points, self.confidence)]}
+            from ..io.keypoints2d import points_json
+
+            doc = points_json(self.points, self.confidence, self.frames, self.image_size, self.fps)
             return atomic_write_json(path, doc)
         from ..errors import MotionPriorError
         raise MotionPriorError(f"Track.save writes .npz or .json; got {path}")
