@@ -13,12 +13,12 @@ from .config import ReconstructConfig
 from .bones import fix_bone_lengths
 from .contact import gaussian_smooth
 from .image_detail import restore_image_detail
-from .exact import exact_point_variance
+from .exact import chosen_point_variance
 from .outliers import temporal_outliers
 from .posterior import derived, prior_tensors
 from .proportions import MIN_FRAMES, bone_factors, prior_bone_lengths, rescale_bones
 from .result import Reconstruction
-from .solver import chunks, solve_snippets
+from .solver import solve_snippets
 from .stitch import align_depths, blend, camera_points, choose_hypotheses, transition_costs
 
 
@@ -131,8 +131,9 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     z = align_depths(chosen, starts, cfg.align_depth)
     chosen = chosen.clone()
     chosen[..., 2] += z[:, None, None]
-    var = torch.cat([exact_point_variance(st, hyp.chol[ar[c], path[c]])
-                     for c in chunks(N, 32)]).reshape(N, L, NUM_JOINTS)
+    var = chosen_point_variance(pt, st, hyp.component[ar, path], hyp.inlier[ar, path], hyp.theta[ar, path],
+                                hyp.scale[ar, path], hyp.offset[ar, path], cfg.sigma, cfg.pitch,
+                                cfg.roll).reshape(N, L, NUM_JOINTS)
     var = var * (s_n / s_ref)[:, None, None] ** 2
     joints, joint_var = blend(chosen, starts, T_pad, var)
     inlier, _ = blend(hyp.inlier[ar, path].reshape(N, L, NUM_JOINTS), starts, T_pad)

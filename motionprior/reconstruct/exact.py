@@ -175,3 +175,21 @@ def exact_point_variance(st: SubspaceTensors, chol: torch.Tensor) -> torch.Tenso
     Et = st.E.reshape(3 * P, d).T.expand(chol.shape[0], d, 3 * P)
     Z = torch.linalg.solve_triangular(chol, Et, upper=False)                        # L^-1 E^T
     return (Z * Z).sum(1).reshape(-1, P, 3).mean(-1)
+
+
+def chosen_point_variance(pt: PriorTensors, st: SubspaceTensors, comp: torch.Tensor, w: torch.Tensor,
+                          theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor, sigma: float,
+                          pitch: float = 0.0, roll: float = 0.0, chunk: int = 32) -> torch.Tensor:
+    """Posterior variance per point, ``(B, P)`` m^2, of one component per batch element.
+
+    Args:
+        comp: ``(B,)`` component; w: ``(B, P)`` inlier weights; theta, scale ``(B,)``; offset
+            ``(B, 2)``: the camera and weights of the exact E-step that chose ``comp``.
+    """
+    y = torch.zeros(*w.shape, 2, dtype=pt.means.dtype)  # the covariance does not depend on y
+    out = []
+    for s in range(0, comp.shape[0], chunk):
+        c = slice(s, s + chunk)
+        post = exact_posteriors(pt, st, comp[c, None], y[c], w[c], theta[c], scale[c], offset[c], sigma, pitch, roll)
+        out.append(exact_point_variance(st, post.chol[:, 0]))
+    return torch.cat(out)

@@ -28,8 +28,10 @@ class Hypotheses:
         objective: ``(N, H)`` log-posterior (robust log-likelihood + log prior), nats.
         inlier: ``(N, H, P)`` inlier probability of every point (0 where missing).
         responsibilities: ``(N, H, K)`` posterior component probabilities.
-        chol: ``(N, H, d, d)`` posterior-precision Cholesky factor of the chosen component, in
-            the subspace of :class:`~motionprior.reconstruct.exact.SubspaceTensors`.
+
+    The posterior covariance is not kept (``(d, d)`` per hypothesis is most of the memory
+    traffic); :func:`~motionprior.reconstruct.exact.chosen_point_variance` recomputes it for
+    the hypotheses a sequence keeps.
     """
 
     theta: torch.Tensor
@@ -40,7 +42,6 @@ class Hypotheses:
     objective: torch.Tensor
     inlier: torch.Tensor
     responsibilities: torch.Tensor
-    chol: torch.Tensor
 
 
 def chunks(n: int, size: int):
@@ -58,7 +59,7 @@ def _screen(pt, screen, comps, y, w, theta, scale, offset, cfg, chunk, keep):
     return comps.gather(1, lp.topk(keep, dim=1).indices)
 
 
-def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, keep_chol=True, screen=None, keep=None):
+def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, keep=None):
     """:func:`exact_posteriors` in chunks; keeps each element's best component.
 
     Small chunks keep the ``(chunk, C, d, d)`` precisions in cache (the solve is memory-bound).
@@ -67,15 +68,14 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, keep_chol=True
     ranked in that subspace (:func:`_screen`) and only the best ``keep`` (default
     ``cfg.exact_components``) are solved in ``st``.
 
-    Returns ``(comps (B, C'), log_post (B, C'), snippet (B, P, 3), chol (B, d, d) or None)``.
+    Returns ``(comps (B, C'), log_post (B, C'), snippet (B, P, 3))``.
     """
-    B, d = y.shape[0], st.E.shape[-1]
+    B = y.shape[0]
     keep = cfg.exact_components if keep is None else keep
     if screen is not None and comps.shape[1] > keep:
         comps = _screen(pt, screen, comps, y, w, theta, scale, offset, cfg, 4 * chunk, keep)
     lp = torch.empty(comps.shape, dtype=pt.means.dtype)
     snip = torch.empty(B, *pt.means.shape[1:], dtype=pt.means.dtype)
-    chol = torch.empty(B, d, d, dtype=pt.means.dtype) if keep_chol else None
     for c in chunks(B, chunk):
         post = exact_posteriors(pt, st, comps[c], y[c], w[c], theta[c], scale[c], offset[c], cfg.sigma,
                                 cfg.pitch, cfg.roll)
@@ -84,9 +84,7 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, keep_chol=True
         ar = torch.arange(len(best))
         lp[c] = log_post
         snip[c] = subspace_snippets(pt, st, comps[c][ar, best], post.coeff[ar, best])
-        if keep_chol:
-            chol[c] = post.chol[ar, best]
-    return comps, lp, snip, chol
+    return comps, lp, snip
 
 
 def _moments(pt, mom, comps, y, mask, theta, scale, offset, cfg, chunk, rank=None):
@@ -192,9 +190,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
                                                   cfg.refine_steps)
         _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)
         resp = prior.responsibilities(x.reshape(N * H, -1).to(prior.means.dtype)).to(dt)
-        comp = resp.argmax(1)
-        chol = torch.linalg.cholesky(st.precision[comp])  # prior-only uncertainty
-        return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp, chol)
+        return _keep(N, H, cfg, theta, scale, offset, resp.argmax(1), x, obj, inlier, resp)
     mom = PriorMoments.from_tensors(pt) if mom is None else mom
     final_cfg = cfg
     log_post = None
@@ -233,13 +229,13 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     if iter_screen is None:
         iter_screen, iter_keep = screen, None
     for _ in range(cfg.exact_iters):
-        _, _, x, _ = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, keep_chol=False,
-                            screen=iter_screen, keep=iter_keep)
+        _, _, x = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=iter_screen,
+                         keep=iter_keep)
         theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
         if cfg.robust:
             w = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)[1]
-    comps, log_post, x, chol = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=screen)
+    comps, log_post, x = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=screen)
     best = log_post.argmax(1)
     comp = comps[ar, best]
     resid = yb - project(x, theta, scale, offset, cfg.pitch, cfg.roll)
@@ -251,13 +247,13 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         x, theta, scale, offset, obj = refine_map(prior, x, theta, scale, offset, yb, mb, out_std, cfg,
                                                   cfg.refine_steps)
         _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)
-    return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, full_resp, chol)
+    return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, full_resp)
 
 
-def _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp, chol) -> Hypotheses:
+def _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp) -> Hypotheses:
     """The best distinct hypotheses of every snippet."""
     shape = lambda t: t.reshape(N, H, *t.shape[1:])
     keep = _distinct_best(shape(theta), shape(obj), min(cfg.keep_hypotheses, H))
     pick = lambda t: shape(t)[torch.arange(N)[:, None], keep]
     return Hypotheses(pick(theta), pick(scale), pick(offset), pick(comp), pick(x), pick(obj),
-                      pick(inlier), pick(resp), pick(chol))
+                      pick(inlier), pick(resp))

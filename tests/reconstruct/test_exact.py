@@ -7,7 +7,8 @@ import torch
 
 from motionprior import PriorConfig, SnippetLayout, SnippetPrior, snippets_from_motions
 from motionprior.camera import project, projection_matrix
-from motionprior.reconstruct.exact import SubspaceTensors, exact_point_variance, exact_posteriors, subspace_snippets
+from motionprior.reconstruct.exact import (SubspaceTensors, chosen_point_variance, exact_point_variance, exact_posteriors,
+                                          subspace_snippets)
 from motionprior.reconstruct.posterior import PriorTensors
 from motionprior.synth import generate_dataset
 
@@ -65,6 +66,10 @@ def test_exact_posterior_equals_dense_gaussian_conditioning(prior_and_snippets, 
             torch.testing.assert_close(post.log_evidence[b, c], log_ev, rtol=1e-7, atol=1e-5)
             pv = exact_point_variance(st, post.chol[b, c][None])[0]
             torch.testing.assert_close(pv, var, rtol=1e-4, atol=1e-8)
+    # the variance of a chosen component, recomputed from its camera and weights alone
+    chosen = chosen_point_variance(pt, st, comps[:, 1], w, theta, s, v, 2.0, pitch, roll, chunk=1)
+    for b in range(2):
+        torch.testing.assert_close(chosen[b], exact_point_variance(st, post.chol[b, 1][None])[0])
 
 
 def test_a_few_leading_directions_keep_almost_all_of_the_variance(prior_and_snippets):

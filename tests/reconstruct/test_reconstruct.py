@@ -398,7 +398,7 @@ def test_exact_screen_solves_the_screens_best_components_in_full(synth):
     w[2, :50] = 0.0
     comps = torch.arange(8).expand(3, 8)
     cfg = ReconstructConfig(exact_components=3)
-    kept, log_post, snip, chol = _exact(pt, st, comps, y, w, th, s, v, cfg, 2, screen=small)
+    kept, log_post, snip = _exact(pt, st, comps, y, w, th, s, v, cfg, 2, screen=small)
     screen = exact_posteriors(pt, small, comps, y, w, th, s, v, cfg.sigma)
     ranked = (pt.log_weights[comps] + screen.log_evidence).topk(3, dim=1).indices
     assert torch.equal(kept, ranked)
@@ -407,7 +407,6 @@ def test_exact_screen_solves_the_screens_best_components_in_full(synth):
     best = log_post.argmax(1)
     ar = torch.arange(3)
     torch.testing.assert_close(snip, subspace_snippets(pt, st, kept[ar, best], full.coeff[ar, best]))
-    torch.testing.assert_close(chol, full.chol[ar, best])
     with pytest.raises(MotionPriorError, match="exact_components"):
         ReconstructConfig(exact_components=0)
 
