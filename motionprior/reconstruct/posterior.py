@@ -152,6 +152,42 @@ def _per_component(pf: torch.Tensor, table: torch.Tensor, comps: torch.Tensor) -
     return out.reshape(B, C, -1)
 
 
+def _shared_patterns(flag: torch.Tensor) -> bool:
+    """Whether the rows of ``flag (B, P)`` that have a flagged point repeat patterns (at most
+    half of them distinct), so that sums over their points are worth sharing."""
+    rows = flag[flag.any(1)]
+    return len(torch.unique(rows, dim=0)) * 2 <= len(rows)
+
+
+def _subtract_shared(pt, pf, missing, r0, MM, Mmu, mumu, budget: int = 1 << 22) -> None:
+    """The missing points' share of the moments, subtracted in place from ``MM (B, K, r0, r0)``,
+    ``Mmu (B, K, r0)`` and ``mumu (B, K)`` (every row holds every component).
+
+    Rows with one missing pattern (e.g. the yaw starts of one window) share its sums over points
+    per coordinate pair; only their camera's 9 weights ``pf (B, 9)`` differ.
+    """
+    K = pt.means.shape[0]
+    rows = missing.any(1).nonzero().flatten()
+    uniq, inv = torch.unique(missing[rows], dim=0, return_inverse=True)
+    _, order, valid = flagged_points(uniq)
+    members = rows[inv.argsort(stable=True)].split(torch.bincount(inv, minlength=len(uniq)).tolist())
+    step = max(1, budget // (9 * K * r0 * r0))
+    for u0 in range(0, len(uniq), step):
+        sl = slice(u0, min(len(uniq), u0 + step))
+        keep = valid[sl].to(pf.dtype)
+        Mq = pt.basis[:, order[sl], :, :r0] * keep[None, :, :, None, None]              # (K, u, q, 3, r0)
+        muq = pt.means[:, order[sl]] * keep[None, :, :, None]                           # (K, u, q, 3)
+        n = Mq.shape[1]
+        dMM = torch.einsum("juqkr,juqls->ukljrs", Mq, Mq).reshape(n, 9, -1)
+        dMmu = torch.einsum("juqkr,juql->ukljr", Mq, muq).reshape(n, 9, -1)
+        dmumu = torch.einsum("juqk,juql->uklj", muq, muq).reshape(n, 9, K)
+        for i, idx in enumerate(members[sl]):
+            p = pf[idx]
+            MM[idx] -= (p @ dMM[i]).view(len(idx), K, r0, r0)
+            Mmu[idx] -= (p @ dMmu[i]).view(len(idx), K, r0)
+            mumu[idx] -= p @ dmumu[i]
+
+
 def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask: torch.Tensor,
                       theta, scale, offset, sigma: float, pitch: float = 0.0, roll: float = 0.0,
                       comps: torch.Tensor | None = None,
@@ -174,6 +210,7 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     B = y.shape[0]
     if comps is None:
         comps = torch.arange(K).expand(B, -1)
+    C = comps.shape[1]
     dt = pt.means.dtype
     R = pt.variances.shape[1]
     r0 = R if rank is None else max(1, min(int(rank), R))
@@ -188,7 +225,9 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     Mmu = (pf @ mom.Mmu.reshape(9, K * R)).reshape(B, K, R)[rows_b, comps, :r0]
     mumu = (pf @ mom.mumu.T)[rows_b, comps]                                              # (B, C)
     missing = ~mask
-    if missing.any():
+    if missing.any() and C == K and bool((comps == torch.arange(K)).all()) and _shared_patterns(missing):
+        _subtract_shared(pt, pf, missing, r0, MM, Mmu, mumu)
+    elif missing.any():
         rows, order, valid = flagged_points(missing)
         cr = comps[rows]                                                                       # (R, C)
         keep = valid.to(dt)[:, None, :, None]

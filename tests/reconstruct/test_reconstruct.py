@@ -334,6 +334,33 @@ def test_prior_tensors_are_cached_until_the_prior_changes(synth):
     assert b is not a and not torch.equal(b.means, a.means)
 
 
+def test_starts_sharing_a_missing_pattern_share_its_sums_exactly(synth, monkeypatch):
+    from motionprior.reconstruct import posterior
+    from motionprior.reconstruct.posterior import PriorMoments, moment_posteriors
+
+    prior, x, _ = synth
+    pt = PriorTensors.from_prior(prior)
+    mom = PriorMoments.from_tensors(pt)
+    g = torch.Generator().manual_seed(3)
+    X = x[[3, 30, 60]].double().reshape(3, 220, 3)
+    th = torch.rand(3, generator=g, dtype=F64) * 6
+    s, v = torch.tensor([120.0, 90.0, 150.0], dtype=F64), torch.full((3, 2), 200.0, dtype=F64)
+    mask = torch.rand(3, 220, generator=g) > 0.3
+    mask[0] = True                                                  # a window with nothing missing
+    H = 4                                                           # yaw starts per window
+    yb, mb = project(X, th, s, v).repeat_interleave(H, 0), mask.repeat_interleave(H, 0)
+    thb = th.repeat_interleave(H) + torch.arange(H, dtype=F64).repeat(3)
+    sb, vb = s.repeat_interleave(H), v.repeat_interleave(H, 0)
+    assert posterior._shared_patterns(~mb)
+    for r0 in (5, None):
+        shared = moment_posteriors(pt, mom, yb, mb, thb, sb, vb, 2.0, rank=r0)
+        monkeypatch.setattr(posterior, "_shared_patterns", lambda flag: False)
+        per_row = moment_posteriors(pt, mom, yb, mb, thb, sb, vb, 2.0, rank=r0)
+        monkeypatch.undo()
+        for a, b in zip(shared, per_row):
+            torch.testing.assert_close(a, b)
+
+
 @pytest.mark.parametrize("small", [1 << 21, 0])  # a small batch's gather, and the per-component loop
 def test_leftover_variance_equals_a_per_point_sum(synth, monkeypatch, small):
     from motionprior.camera import projection_matrix
