@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
+from itertools import islice
 from numbers import Real
 from pathlib import Path
 
@@ -10,6 +12,43 @@ import numpy as np
 
 from ..atomic import atomic_write
 from ..errors import MotionPriorError
+
+
+def _decode(path: Path) -> tuple[Iterator[np.ndarray], float]:
+    """``(frames, fps)``: the ``(H, W, 3)`` uint8 RGB frames of a video file or image folder,
+    decoded one at a time (close the iterator to release the file), and the frame rate."""
+    import cv2
+
+    if not path.exists():
+        raise MotionPriorError(f"video {path}: no such file or folder")
+    if path.is_dir():
+        files = sorted(p for p in path.iterdir() if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp"))
+        if not files:
+            raise MotionPriorError(f"video folder {path}: holds no .png/.jpg frames")
+
+        def images():
+            for f in files:
+                img = cv2.imread(str(f), cv2.IMREAD_COLOR)
+                if img is None:
+                    raise MotionPriorError(f"video frame {f}: OpenCV cannot read it as an image")
+                yield cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+        return images(), 30.0
+    cap = cv2.VideoCapture(str(path))
+    if not cap.isOpened():
+        cap.release()
+        raise MotionPriorError(f"video {path}: OpenCV cannot open it (not a video, or an unsupported codec)")
+    fps = float(cap.get(cv2.CAP_PROP_FPS)) or 30.0
+
+    def decoded():
+        try:
+            while True:
+                ok, img = cap.read()
+                if not ok:
+                    return
+                yield cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+        finally:
+            cap.release()
+    return decoded(), fps if np.isfinite(fps) and fps > 0 else 30.0
 
 
 def read_video(path: str | os.PathLike, max_frames: int | None = None) -> tuple[np.ndarray, float]:
@@ -27,40 +66,35 @@ def read_video(path: str | os.PathLike, max_frames: int | None = None) -> tuple[
         >>> frames.shape                                      # doctest: +SKIP
         (40, 240, 320, 3)
     """
-    import cv2
-
     path = Path(path)
-    if not path.exists():
-        raise MotionPriorError(f"video {path}: no such file or folder")
-    if path.is_dir():
-        files = sorted(p for p in path.iterdir() if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp"))
-        if not files:
-            raise MotionPriorError(f"video folder {path}: holds no .png/.jpg frames")
-        frames = []
-        for f in files[:max_frames]:
-            img = cv2.imread(str(f), cv2.IMREAD_COLOR)
-            if img is None:
-                raise MotionPriorError(f"video frame {f}: OpenCV cannot read it as an image")
-            frames.append(cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
-        if len({f.shape for f in frames}) != 1:
-            raise MotionPriorError(f"video folder {path}: the frames differ in size")
-        return np.stack(frames), 30.0
-    cap = cv2.VideoCapture(str(path))
+    it, fps = _decode(path)
     try:
-        if not cap.isOpened():
-            raise MotionPriorError(f"video {path}: OpenCV cannot open it (not a video, or an unsupported codec)")
-        fps = float(cap.get(cv2.CAP_PROP_FPS)) or 30.0
-        frames = []
-        while max_frames is None or len(frames) < max_frames:
-            ok, img = cap.read()
-            if not ok:
-                break
-            frames.append(cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
+        frames = list(islice(it, max_frames))
     finally:
-        cap.release()
+        it.close()
     if not frames:
         raise MotionPriorError(f"video {path}: no frame could be decoded")
-    return np.stack(frames), fps if np.isfinite(fps) and fps > 0 else 30.0
+    if len({f.shape for f in frames}) != 1:
+        raise MotionPriorError(f"video {path}: the frames differ in size")
+    return np.stack(frames), fps
+
+
+def read_frame(path: str | os.PathLike, index: int) -> np.ndarray:
+    """Frame ``index`` (0-based) of a video file or image folder as ``(H, W, 3)`` uint8 RGB.
+
+    Frames are decoded in order up to ``index`` (seeking is not frame-exact for every codec),
+    keeping one at a time.
+    """
+    path = Path(path)
+    it, _ = _decode(path)
+    count = 0
+    try:
+        for count, img in enumerate(it, 1):
+            if count == index + 1:
+                return img
+    finally:
+        it.close()
+    raise MotionPriorError(f"video {path}: frame {index} asked for, but it has only {count} frames")
 
 
 def as_frames(video) -> tuple[np.ndarray, float | None]:

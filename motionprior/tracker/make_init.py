@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MotionPriorError
+from ..io.video import read_frame
 from ..skeleton import JOINT_INDEX, JOINT_NAMES, NUM_JOINTS
 from .init import complete_pose, draw_init, init_from_array, init_from_keypoints, read_init, write_init
 
@@ -50,27 +51,6 @@ def parse_points(text: str) -> np.ndarray:
             raise MotionPriorError(f"--points: point {name!r} is given twice")
         points[JOINT_INDEX[name]] = float(m.group(2)), float(m.group(3))
     return points
-
-
-def read_video_frame(path: str | Path, frame: int) -> np.ndarray:
-    """Frame ``frame`` (0-based) of a video as ``(H, W, 3)`` uint8 RGB."""
-    import cv2
-
-    path = Path(path)
-    if not path.is_file():
-        raise MotionPriorError(f"{path}: video not found")
-    cap = cv2.VideoCapture(str(path))
-    try:
-        if not cap.isOpened():
-            raise MotionPriorError(f"{path}: OpenCV cannot open it as a video")
-        img = None
-        for i in range(frame + 1):  # sequential reads: seeking is not frame-exact for every codec
-            ok, img = cap.read()
-            if not ok:
-                raise MotionPriorError(f"{path}: frame {frame} asked for, but the video has only {i} frames")
-    finally:
-        cap.release()
-    return np.ascontiguousarray(img[..., ::-1])
 
 
 def read_image(path: str | Path) -> np.ndarray:
@@ -116,7 +96,7 @@ def run(args: argparse.Namespace) -> list[Path]:
         raise MotionPriorError(f"--frame must be a non-negative integer; got {args.frame}")
     image = None
     if args.video:
-        image = read_video_frame(args.video, args.frame)
+        image = read_frame(args.video, args.frame)
     elif args.image:
         image = read_image(args.image)
     image_size = None if image is None else image.shape[:2]

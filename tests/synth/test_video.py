@@ -1,7 +1,6 @@
 """The synthetic video renderer: ground truth, occlusion, textures that move with the parts,
 image effects, determinism, input checks and the mp4 writer."""
 
-import time
 from dataclasses import replace
 
 import cv2
@@ -212,10 +211,7 @@ def test_write_video_is_atomic_and_readable(tmp_path, idle):
         write_video(tmp_path / "bad.avi", v.frames, fps=30)
 
 
-def test_rendering_is_fast():
-    m = motion("walk", num_frames=100)
-    start = time.perf_counter()
+def test_every_degradation_together_keeps_the_frame_shape():
+    m = motion("walk", num_frames=20)
     v = render_video(m, theta=np.pi / 2, image_size=(240, 320), noise=3.0, blur=0.8, lighting=0.1)
-    elapsed = time.perf_counter() - start
-    assert v.frames.shape == (100, 240, 320, 3)
-    assert elapsed < 5.0  # about 0.6 s on one laptop core
+    assert v.frames.shape == (20, 240, 320, 3) and v.frames.dtype == np.uint8

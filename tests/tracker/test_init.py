@@ -312,7 +312,7 @@ def test_make_init_bad_input(tmp_path, capsys):
     assert "no such file" in capsys.readouterr().err
     assert main(["--points", "pelvis=1,2", "--out", str(out), "--complete"]) == 2
     assert main(["--points", "pelvis=1,2", "--out", str(out), "--video", str(tmp_path / "none.mp4")]) == 2
-    assert "video not found" in capsys.readouterr().err
+    assert "none.mp4: no such file" in capsys.readouterr().err
     for argv in ([], ["--out", str(out)], ["--points", "pelvis=1,2"],
                  ["--points", "pelvis=1,2", "--from-mediapipe", "x.json", "--out", str(out)],
                  ["--points", "pelvis=1,2", "--out", str(out), "--png", "x.png"],
