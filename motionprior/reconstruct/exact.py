@@ -182,6 +182,16 @@ def chosen_point_variance(pt: PriorTensors, st: SubspaceTensors, comp: torch.Ten
                           pitch: float = 0.0, roll: float = 0.0, chunk: int = 32) -> torch.Tensor:
     """Posterior variance per point, ``(B, P)`` m^2, of one component per batch element.
 
+    Example:
+        >>> import torch, motionprior as mp
+        >>> from motionprior.reconstruct.posterior import PriorTensors
+        >>> x = torch.randn(200, 660, dtype=torch.float64, generator=torch.Generator().manual_seed(0))
+        >>> prior = mp.SnippetPrior(mp.PriorConfig(num_components=2, rank=5, kmeans_restarts=1)).fit(x)
+        >>> pt = PriorTensors.from_prior(prior); st = SubspaceTensors.from_tensors(pt, dim=40)
+        >>> w = torch.ones(3, 220, dtype=torch.float64); one = torch.ones(3, dtype=torch.float64)
+        >>> chosen_point_variance(pt, st, torch.tensor([0, 1, 0]), w, one, 100 * one, torch.zeros(3, 2), 2.0).shape
+        torch.Size([3, 220])
+
     Args:
         comp: ``(B,)`` component; w: ``(B, P)`` inlier weights; theta, scale ``(B,)``; offset
             ``(B, 2)``: the camera and weights of the exact E-step that chose ``comp``.
