@@ -1,7 +1,5 @@
 """The procedural motion generator: shapes, rigid bones, planted feet, conventions, determinism."""
 
-import time
-
 import numpy as np
 import pytest
 
@@ -255,12 +253,9 @@ def test_dataset_mixes_kinds_per_subject_with_one_body_each():
     assert {m.meta["kind"] for m in only} == {"jump"}
 
 
-def test_default_dataset_is_fast():
-    start = time.perf_counter()
+def test_default_dataset_has_its_documented_size():  # its speed: benchmarks/synth.py
     ms = generate_dataset()
-    elapsed = time.perf_counter() - start
-    assert len(ms) == 48 and ms[0].num_frames == 150
-    assert elapsed < 4.0  # about 0.25 s on a laptop core; the budget is 2 s
+    assert len(ms) == 48 and {m.num_frames for m in ms} == {150}
 
 
 def test_unknown_kind_is_a_clear_error():
