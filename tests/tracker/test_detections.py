@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+import torch
 
 from motionprior import MotionPriorError
 from motionprior.io.keypoints2d import Keypoints2D
@@ -46,8 +47,8 @@ def test_low_confidence_and_missing_detections_are_left_out():
     d = as_detections(kp, 3, (48, 64))
     cfg = TrackerConfig()
     p1, p2 = d.prediction(1, 100.0, cfg), d.prediction(2, 100.0, cfg)
-    assert np.isnan(p1.points[4]).all() and np.isfinite(p1.points[5]).all()
-    assert np.isnan(p2.points[7]).all()
+    assert torch.isnan(p1.points[4]).all() and torch.isfinite(p1.points[5]).all()
+    assert torch.isnan(p2.points[7]).all()
     assert float(p1.sigma[0]) == pytest.approx(cfg.detection_sigma * 100.0)
     assert d.prediction(1, 100.0, TrackerConfig(detection_weight=0.0)) is None
     assert as_detections(np.full((3, 20, 2), np.nan), 3, (48, 64)).prediction(0, 100.0, cfg) is None
