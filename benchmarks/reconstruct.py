@@ -5,13 +5,16 @@
 Without ``--prior`` a prior (K = 32) is fitted on the built-in synthetic motions first. The
 sequence is a held-out synthetic walk rendered at a random yaw; rows: clean 2D and 20 % of the
 points missing in runs (default settings, then with the faster ``exact_screen_dim=50``), then
-the scaling with T and with the number of components, then the per-snippet solver against the autograd-only MAP (``--autograd-steps``) on one objective: eq. (2)
+the seconds per stage of one call (clean and missing), then the scaling with T and with the number
+of components, then the per-snippet solver against the autograd-only MAP (``--autograd-steps``) on one objective: eq. (2)
 (robust log-likelihood plus the mixture's log-density) at each window's best snippet, summed.
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
+import pstats
 import time
 
 import numpy as np
@@ -62,6 +65,9 @@ def main() -> None:
             err = 1000 * float(p_mpjpe(res.joints3d.double(), case.truth))
             name = variant + (", exact_screen_dim=50" if options else "")
             print(f"{name:<34}{args.frames:>6}{prior.num_components:>4}{sec:>9.2f}{args.frames / sec:>10.1f}{err:>12.1f}", flush=True)
+    for variant in ("a_clean", "c_missing20"):
+        stage_breakdown(render_case(walk, variant, np.random.default_rng(1)).points2d, prior, variant)
+    print()
     case = render_case(walk, "a_clean", np.random.default_rng(1))
     for T in (50, 100, 200, args.frames):
         sec, _ = _time(case.points2d[:T], prior)
@@ -72,6 +78,36 @@ def main() -> None:
         err = 1000 * float(p_mpjpe(res.joints3d.double(), case.truth))
         print(f"{'scaling with K (clean, synthetic)':<34}{args.frames:>6}{K:>4}{sec:>9.2f}{args.frames / sec:>10.1f}{err:>12.1f}", flush=True)
     compare_autograd(prior, case.points2d[: min(args.frames, 100)], args.autograd_steps)
+
+
+#: Stages of ``reconstruct`` for the breakdown: (label, file, function).
+STAGES = (
+    ("fast E-steps (moment_posteriors)", "solver.py", "_moments"),
+    ("exact E-steps (camera update + final)", "solver.py", "_exact"),
+    ("camera updates (refine_yaw)", "camera_fit.py", "refine_yaw"),
+    ("point variances of the chosen path", "exact.py", "chosen_point_variance"),
+    ("image detail", "image_detail.py", "restore_image_detail"),
+    ("ground contact and foot locking", "api.py", "_ground_contact"),
+)
+
+
+def stage_breakdown(points, prior, label: str) -> None:
+    """Seconds per stage of one ``reconstruct`` call, from cProfile (which adds a few per cent)."""
+    reconstruct(points, prior)  # warm the cached prior tensors
+    prof = cProfile.Profile()
+    prof.enable()
+    reconstruct(points, prior)
+    prof.disable()
+    stats = pstats.Stats(prof).stats
+    cum = lambda file, fn: sum(v[3] for k, v in stats.items() if k[0].endswith(file) and k[2] == fn)
+    total = cum("api.py", "reconstruct")
+    print(f"\nstages of one call, {label} ({points.shape[0]} frames, under cProfile: {total:.2f} s)")
+    rest = total
+    for name, file, fn in STAGES:
+        sec = cum(file, fn)
+        rest -= sec
+        print(f"  {name:<44}{sec:>7.2f} s{100 * sec / total:>6.0f} %")
+    print(f"  {'everything else':<44}{rest:>7.2f} s{100 * rest / total:>6.0f} %", flush=True)
 
 
 def _objective_of(prior, y, mask, cfg):
