@@ -10,7 +10,7 @@ import torch
 from ..camera import project
 from .camera_fit import fit_scale_offset, refine_yaw
 from .config import ReconstructConfig
-from .exact import SubspaceTensors, exact_posteriors, subspace_snippets
+from .exact import WEIGHT_TOL, SubspaceTensors, exact_posteriors, subspace_snippets
 from .posterior import PriorMoments, PriorTensors, component_snippets, moment_posteriors, prior_tensors
 from .refine import refine_map
 from .robust import body_size, point_log_likelihood
@@ -115,8 +115,15 @@ def em_score(log_post: torch.Tensor, w: torch.Tensor, mask: torch.Tensor, resid:
     """Score of a hypothesis after EM, ``(B,)`` nats: the component's log-evidence of the
     inliers (with the leftover variance integrated out) plus the outlier process's share.
 
+    The evidence gives a point of weight ``w`` the noise ``sigma^2 / w``, whose normalizer
+    ``-log(2 pi sigma^2 / w)`` goes to minus infinity as ``w`` goes to 0: a near-certain outlier
+    would cost a hypothesis more the more surely it is rejected. The EM's expected complete-data
+    log-likelihood weighs the inlier density's log by ``w`` instead (``-w log(2 pi sigma^2)``);
+    the two differ by a constant per point, which is added here.
+
     Args:
-        log_post: ``(B,)`` ``log pi_j + log p(y | j, camera)`` under the inlier weights ``w``.
+        log_post: ``(B,)`` ``log pi_j + log p(y | j, camera)`` under the inlier weights ``w``
+            (as :func:`~motionprior.reconstruct.exact.exact_posteriors` takes them).
         w, mask: ``(B, P)``; resid: ``(B, P, 2)`` image residuals of the MAP snippet.
     """
     if not cfg.robust or cfg.outlier_rate <= 0:
@@ -124,7 +131,11 @@ def em_score(log_post: torch.Tensor, w: torch.Tensor, mask: torch.Tensor, resid:
     so = out_std[:, None]
     log_out = math.log(cfg.outlier_rate) - 0.5 * (resid * resid).sum(-1) / so ** 2 - torch.log(2 * math.pi * so ** 2)
     extra = (1 - w) * log_out + w * math.log1p(-cfg.outlier_rate)
-    return log_post + torch.where(mask, extra, torch.zeros_like(extra)).sum(-1)
+    w_eff = torch.where(w > 1 - WEIGHT_TOL, torch.ones_like(w), w)   # as the exact E-step rounds them
+    norm = math.log(2 * math.pi * cfg.sigma ** 2)
+    soft = mask & (w_eff > 0) & (w_eff < 1)
+    fix = torch.where(soft, (norm - torch.log(w_eff.clamp_min(1e-300))) - w_eff * norm, torch.zeros_like(w))
+    return log_post + torch.where(mask, extra, torch.zeros_like(extra)).sum(-1) + fix.sum(-1)
 
 
 def _distinct_best(theta: torch.Tensor, score: torch.Tensor, keep: int, min_gap: float = 0.35):

@@ -471,3 +471,32 @@ def test_depth_smoothing_moves_depth_only(synth, walk):
     assert acc(smooth[..., 2]) < 0.8 * acc(raw[..., 2])
     with pytest.raises(MotionPriorError, match="depth_smooth_s"):
         reconstruct(y, prior, depth_smooth_s=-1.0)
+
+
+def test_a_nearly_rejected_point_scores_like_a_rejected_one(synth):
+    """The hypothesis score is continuous as a point's inlier weight goes to 0: the noise
+    normalizer of weight w (log w) must not penalise a surely rejected outlier."""
+    from motionprior.reconstruct.solver import em_score
+
+    prior, x, _ = synth
+    pt = PriorTensors.from_prior(prior)
+    st = SubspaceTensors.from_tensors(pt, 60)
+    X = x[[7]].double().reshape(1, 220, 3)
+    th, s, v = torch.tensor([0.8], dtype=F64), torch.tensor([150.0], dtype=F64), torch.tensor([[320.0, 240.0]], dtype=F64)
+    y = project(X, th, s, v)
+    y[0, 30] += 80.0                                               # an outlier
+    mask = torch.ones(1, 220, dtype=torch.bool)
+    cfg = ReconstructConfig()
+    out_std = torch.tensor([200.0], dtype=F64)
+    scores, raw = [], []
+    for w30 in (0.0, 1e-9, 1e-6):
+        w = torch.ones(1, 220, dtype=F64)
+        w[0, 30] = w30
+        post = exact_posteriors(pt, st, torch.tensor([[0]]), y, w, th, s, v, cfg.sigma)
+        lp = pt.log_weights[0] + post.log_evidence[:, 0]
+        snip = subspace_snippets(pt, st, torch.tensor([0]), post.coeff[:, 0])
+        resid = y - project(snip, th, s, v)
+        scores.append(float(em_score(lp, w, mask, resid, cfg, out_std)))
+        raw.append(float(lp))
+    assert raw[0] - raw[1] > 15                                    # log(1e9): the raw evidence jumps
+    assert abs(scores[0] - scores[1]) < 1e-3 and abs(scores[0] - scores[2]) < 1e-2
