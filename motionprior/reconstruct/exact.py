@@ -31,6 +31,12 @@ from .posterior import PriorTensors, flagged_points, gaussian_solve
 WEIGHT_TOL = 1e-3
 
 
+def effective_weights(w: torch.Tensor) -> torch.Tensor:
+    """Inlier weights ``(..., P)`` as the exact E-step uses them: within :data:`WEIGHT_TOL` of 1
+    they are 1, and none is below 0."""
+    return torch.where(w > 1 - WEIGHT_TOL, torch.ones_like(w), w.clamp_min(0))
+
+
 @dataclass(frozen=True)
 class SubspaceTensors:
     """The prior in the leading directions of its global covariance.
@@ -124,7 +130,7 @@ def exact_posteriors(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor,
     dt = pt.means.dtype
     B, P = w.shape
     y, w = y.to(dt), w.to(dt)
-    w = torch.where(w > 1 - WEIGHT_TOL, torch.ones_like(w), w.clamp_min(0))
+    w = effective_weights(w)
     s = scale.to(dt)
     Pu = projection_matrix(theta.to(dt), torch.ones_like(s), pitch, roll)            # (B, 2, 3)
     PtP = torch.einsum("bik,bil->bkl", Pu, Pu)

@@ -137,12 +137,17 @@ class PriorMoments:
                    M.permute(1, 2, 0, 3).reshape(3 * P, K, R).contiguous(), mu.permute(1, 2, 0).reshape(3 * P, K).contiguous())
 
 
+def _every_component(comps: torch.Tensor, K: int) -> bool:
+    """Whether every row of ``comps (B, C)`` holds all ``K`` components in order."""
+    return comps.shape[1] == K and bool((comps == torch.arange(K)).all())
+
+
 def _per_component(pf: torch.Tensor, table: torch.Tensor, comps: torch.Tensor) -> torch.Tensor:
     """``pf (B, 9) . table[:, comps]``: ``(B, C, n)`` from ``table (9, K, n)``, one product per
     component present (never materialising ``table[:, comps]``)."""
     B, C = comps.shape
     K, n = table.shape[1:]
-    if C == K and bool((comps == torch.arange(C)).all()):
+    if _every_component(comps, K):
         return (pf @ table.reshape(9, -1)).reshape(B, C, -1)
     if B * K * n <= _SMALL:  # a small batch: one product for all components is cheaper than a loop
         return (pf @ table.reshape(9, -1)).reshape(B, K, n)[torch.arange(B)[:, None], comps]
@@ -210,7 +215,6 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     B = y.shape[0]
     if comps is None:
         comps = torch.arange(K).expand(B, -1)
-    C = comps.shape[1]
     dt = pt.means.dtype
     R = pt.variances.shape[1]
     r0 = R if rank is None else max(1, min(int(rank), R))
@@ -225,7 +229,7 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     Mmu = (pf @ mom.Mmu.reshape(9, K * R)).reshape(B, K, R)[rows_b, comps, :r0]
     mumu = (pf @ mom.mumu.T)[rows_b, comps]                                              # (B, C)
     missing = ~mask
-    if missing.any() and C == K and bool((comps == torch.arange(K)).all()) and _shared_patterns(missing):
+    if missing.any() and _every_component(comps, K) and _shared_patterns(missing):
         _subtract_shared(pt, pf, missing, r0, MM, Mmu, mumu)
     elif missing.any():
         rows, order, valid = flagged_points(missing)

@@ -10,7 +10,7 @@ import torch
 from ..camera import project
 from .camera_fit import fit_scale_offset, refine_yaw
 from .config import ReconstructConfig
-from .exact import WEIGHT_TOL, SubspaceTensors, exact_posteriors, subspace_snippets
+from .exact import SubspaceTensors, effective_weights, exact_posteriors, subspace_snippets
 from .posterior import PriorMoments, PriorTensors, component_snippets, moment_posteriors, prior_tensors
 from .refine import refine_map
 from .robust import body_size, point_log_likelihood
@@ -131,7 +131,7 @@ def em_score(log_post: torch.Tensor, w: torch.Tensor, mask: torch.Tensor, resid:
     so = out_std[:, None]
     log_out = math.log(cfg.outlier_rate) - 0.5 * (resid * resid).sum(-1) / so ** 2 - torch.log(2 * math.pi * so ** 2)
     extra = (1 - w) * log_out + w * math.log1p(-cfg.outlier_rate)
-    w_eff = torch.where(w > 1 - WEIGHT_TOL, torch.ones_like(w), w)   # as the exact E-step rounds them
+    w_eff = effective_weights(w)
     norm = math.log(2 * math.pi * cfg.sigma ** 2)
     soft = mask & (w_eff > 0) & (w_eff < 1)
     fix = torch.where(soft, (norm - torch.log(w_eff.clamp_min(1e-300))) - w_eff * norm, torch.zeros_like(w))
