@@ -4,7 +4,7 @@
 
 Without ``--prior`` a prior (K = 32) is fitted on the built-in synthetic motions first. The
 sequence is a held-out synthetic walk rendered at a random yaw; rows: clean 2D and 20 % of the
-points missing in runs (default settings, then with the faster ``exact_screen_dim=50``), then
+points missing in runs (default settings, then the ``fast`` preset, ``ReconstructConfig.fast()``), then
 the seconds per stage of one call (clean and missing), then the scaling with T and with the number
 of components, then the per-snippet solver against the autograd-only MAP (``--autograd-steps``) on one objective: eq. (2)
 (robust log-likelihood plus the mixture's log-density) at each window's best snippet, summed.
@@ -58,12 +58,12 @@ def main() -> None:
     walk = generate_motion("walk", rng=rng, num_frames=args.frames)
     print(f"prior: {prior}; threads: {torch.get_num_threads()}")
     print(f"{'case':<34}{'T':>6}{'K':>4}{'seconds':>9}{'frames/s':>10}{'P-MPJPE mm':>12}")
-    for options in ({}, {"exact_screen_dim": 50}):
+    for preset, config in (("", ReconstructConfig()), (", fast", ReconstructConfig.fast())):
         for variant in ("a_clean", "c_missing20"):
             case = render_case(walk, variant, np.random.default_rng(1))
-            sec, res = _time(case.points2d, prior, **options)
+            sec, res = _time(case.points2d, prior, config=config)
             err = 1000 * float(p_mpjpe(res.joints3d.double(), case.truth))
-            name = variant + (", exact_screen_dim=50" if options else "")
+            name = variant + preset
             print(f"{name:<34}{args.frames:>6}{prior.num_components:>4}{sec:>9.2f}{args.frames / sec:>10.1f}{err:>12.1f}", flush=True)
     for variant in ("a_clean", "c_missing20"):
         stage_breakdown(render_case(walk, variant, np.random.default_rng(1)).points2d, prior, variant)

@@ -12,7 +12,7 @@ holdout_rig: daz            # for split=cross_rig: motions whose path contains t
 max_cases: 8                # held-out motions evaluated (the first ones, sorted by name)
 max_frames: 300             # frames per case
 variants: [a_clean, b_noise2px, c_missing20, d_outliers5, e_all]
-methods: [ours, ours_no_robust, ours_no_alignment, ours_no_contact, autograd_only, single_gaussian, nearest, mlp, flat]
+methods: [ours, ours_fast, ours_no_robust, ours_no_alignment, ours_no_contact, autograd_only, single_gaussian, nearest, mlp, flat]
 mlp_epochs: 3
 autograd_steps: 150
 seed: 0

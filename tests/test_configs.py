@@ -85,3 +85,12 @@ def test_cmu_data_config_matches_the_packaged_constants():
     cfg = OmegaConf.load(CONFIGS / "data" / "cmu.yaml")
     assert tuple(cfg.options.exclude) == CMU_EXCLUDE
     assert tuple(cfg.val_subjects) == CMU_VAL_SUBJECTS
+
+
+def test_fast_yaml_matches_the_fast_preset():
+    from motionprior.reconstruct import ReconstructConfig
+
+    with initialize_config_dir(config_dir=str(CONFIGS / "reconstruct"), version_base="1.3"):
+        cfg = OmegaConf.to_container(compose(config_name="fast"), resolve=True)
+    assert ReconstructConfig(**cfg) == ReconstructConfig.fast()
+    assert ReconstructConfig.fast() != ReconstructConfig()

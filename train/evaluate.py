@@ -20,6 +20,7 @@ from motionprior.datasets import build_dataset, split_by_subject
 from motionprior.evaluation import markdown_table, render_case, score
 from motionprior.prior import PriorConfig, SnippetPrior
 from motionprior.reconstruct import ReconstructConfig, reconstruct
+from motionprior.reconstruct.config import FAST
 from motionprior.snippets import SnippetLayout, snippets_from_motions
 
 CONFIGS = str(Path(__file__).resolve().parent.parent / "configs")
@@ -56,6 +57,7 @@ def _methods(cfg, train, prior):
 
     makers = {
         "ours": lambda: ours,
+        "ours_fast": lambda: (lambda p: ours(p, **FAST)),
         "ours_no_robust": lambda: (lambda p: ours(p, robust=False)),
         "ours_no_alignment": lambda: (lambda p: ours(p, align_depth=False)),
         "ours_no_contact": lambda: (lambda p: ours(p, ground_contact=False)),

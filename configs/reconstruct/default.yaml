@@ -4,7 +4,7 @@ outlier_rate: 0.05    # prior probability that a point is an outlier
 outlier_sigma: 1.0    # std of the outlier density, in 2D body sizes
 robust: true
 outlier_screen: 0.1   # body sizes from a point's running-median track that start the EM at weight 0 (0 = off)
-stride: 2             # frames between snippet starts (< 11 blends overlapping snippets)
+stride: 5             # frames between snippet starts (< 11 blends overlapping snippets)
 num_yaw_starts: 8     # multi-start yaw search
 em_iters: 3
 keep_hypotheses: 6    # per snippet, for the sequence-level (DP) choice

@@ -8,6 +8,10 @@ from dataclasses import dataclass
 from ..errors import MotionPriorError
 
 
+#: The fields that :meth:`ReconstructConfig.fast` changes (``configs/reconstruct/fast.yaml``).
+FAST = {"num_yaw_starts": 6, "keep_hypotheses": 3, "top_components": 3}
+
+
 @dataclass(frozen=True)
 class ReconstructConfig:
     """How 2D points are lifted.
@@ -21,6 +25,8 @@ class ReconstructConfig:
             running median of their own track start the EM with weight 0
             (:mod:`~motionprior.reconstruct.outliers`); 0 turns the screen off.
         stride: frames between the starts of consecutive snippets (< the snippet length blends).
+            On held-out CMU, 5 is as accurate as 2 and 2.5x faster (a window's 11 frames still
+            overlap its neighbours' by 6).
         num_yaw_starts: starting yaws of the multi-start search (evenly spaced over 360 deg).
         em_iters: EM iterations (closed-form posterior, camera update, inlier weights).
         keep_hypotheses: camera hypotheses per snippet kept for the sequence-level choice.
@@ -86,7 +92,7 @@ class ReconstructConfig:
     outlier_sigma: float = 1.0
     robust: bool = True
     outlier_screen: float = 0.1
-    stride: int = 2
+    stride: int = 5
     num_yaw_starts: int = 8
     em_iters: int = 3
     keep_hypotheses: int = 6
@@ -121,6 +127,19 @@ class ReconstructConfig:
     max_bone_factor: float = 1.6
     pitch: float = 0.0
     roll: float = 0.0
+
+    @classmethod
+    def fast(cls, **overrides) -> "ReconstructConfig":
+        """The default settings with fewer hypotheses and components (:data:`FAST`).
+
+        About twice as fast as the default, for a few mm more error (held-out CMU, see the
+        README's evaluation table); ``overrides`` are further fields.
+
+        Example:
+            >>> ReconstructConfig.fast(sigma=3.0).top_components
+            3
+        """
+        return cls(**{**FAST, **overrides})
 
     def __post_init__(self) -> None:
         checks = [

@@ -21,7 +21,7 @@ from .body import PART_END, PART_START
 # On 10 tracked frames, constant bones carry the tracker's own errors into the forecast (both
 # arms toward the camera: a part lost at frame 31 instead of never), and the outlier screen
 # takes fast limbs for outliers (JHMDB: PCK 48.7 -> 47.5 %); the tracker's confidence says more.
-_FAST = dict(ground_contact=False, num_yaw_starts=8, keep_hypotheses=2, em_iters=3, exact_iters=0,
+_FORECAST = dict(ground_contact=False, num_yaw_starts=8, keep_hypotheses=2, em_iters=3, exact_iters=0,
              top_components=4, fix_bone_lengths=False, outlier_screen=0.0,
              # the tracker was benchmarked without these two; the forecast frame is unseen anyway
              restore_detail=False, depth_smooth_s=0.0)
@@ -63,7 +63,7 @@ def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: 
     conf[:n] = np.where(confidence[-n:] >= min_confidence, confidence[-n:], 0.0)
     if (conf[:n] > 0).sum() < 6:
         return None
-    res = reconstruct(pts, prior, confidence=conf, **_FAST)
+    res = reconstruct(pts, prior, confidence=conf, **_FORECAST)
     s = float(res.scale[-1])
     nxt = res.joints3d[n].double()
     depth = 0.5 * (nxt[PART_START, 2] + nxt[PART_END, 2])

@@ -138,6 +138,32 @@ def test_iter_screen_solves_one_component_in_full_and_changes_little(synth, walk
     assert a < 1.2 * b + 0.005, (a, b)
 
 
+def test_the_fast_preset_solves_fewer_hypotheses_and_components_and_still_lifts(synth, walk, monkeypatch):
+    import importlib
+
+    solver = importlib.import_module("motionprior.reconstruct.solver")
+    prior, _, _ = synth
+    y, true_cam = walk
+    widths, rows = [], []
+    real = solver.exact_posteriors
+
+    def spy(pt, st, comps, *args, **kw):
+        widths.append(comps.shape[1])
+        rows.append(comps.shape[0])
+        return real(pt, st, comps, *args, **kw)
+
+    monkeypatch.setattr(solver, "exact_posteriors", spy)
+    default = reconstruct(y, prior, ground_contact=False)
+    default_widths, default_rows = max(widths), sum(rows)
+    widths.clear(); rows.clear()
+    fast = reconstruct(y, prior, config=ReconstructConfig.fast(ground_contact=False))
+    assert (default_widths, max(widths)) == (8, 3)
+    assert sum(rows) * 2 == default_rows  # 3 hypotheses per window instead of 6
+    flat = torch.cat([true_cam[..., :2], torch.zeros_like(true_cam[..., :1])], -1)
+    assert float(p_mpjpe(fast.joints3d.double(), true_cam)) < 0.6 * float(p_mpjpe(flat, true_cam))
+    assert fast.joints3d.shape == default.joints3d.shape
+
+
 def test_missing_points_ignore_their_values(synth, walk):
     prior, _, _ = synth
     y, _ = walk
