@@ -173,7 +173,8 @@ def _ground_contact(joints: torch.Tensor, fps: float, cfg: ReconstructConfig):
 
     up = world_to_camera(torch.zeros((), dtype=joints.dtype), cfg.pitch, cfg.roll) @ torch.tensor(
         [0.0, 1.0, 0.0], dtype=joints.dtype)
-    contacts = detect_contacts(joints, fps, up=up, smooth_s=cfg.contact_speed_smooth)
+    contacts = detect_contacts(joints, fps, up=up, smooth_s=cfg.contact_speed_smooth,
+                               hysteresis=cfg.contact_hysteresis)
     fixed = remove_slip(joints, contacts, fps, up=up, smooth=cfg.contact_smooth, fix_sliding=cfg.fix_sliding,
                         slide_smooth=cfg.slide_smooth, slide_ridge=0.0).joints
     if cfg.lock_feet:

@@ -25,8 +25,8 @@ class ReconstructConfig:
             running median of their own track start the EM with weight 0
             (:mod:`~motionprior.reconstruct.outliers`); 0 turns the screen off.
         stride: frames between the starts of consecutive snippets (< the snippet length blends).
-            On held-out CMU, 5 is as accurate as 2 and 2.5x faster (a window's 11 frames still
-            overlap its neighbours' by 6).
+            On held-out CMU, 5 is as accurate as 2 (within 1 mm, but variant e +2.7 mm) and
+            2.8x faster; a window's 11 frames still overlap its neighbours' by 6.
         num_yaw_starts: starting yaws of the multi-start search (evenly spaced over 360 deg).
         em_iters: EM iterations (closed-form posterior, camera update, inlier weights).
         keep_hypotheses: camera hypotheses per snippet kept for the sequence-level choice.
@@ -72,6 +72,12 @@ class ReconstructConfig:
             contact detector's speed test. A lift jitters more than motion capture; smoothing it
             finds more of the true contacts (held-out CMU, 2 px noise + gaps + outliers: recall
             0.60 -> 0.71 at precision 0.98) without marking moving feet.
+        contact_hysteresis: the contact detector's looser thresholds are this factor times its
+            strict ones (0.2 m/s, 3 cm); a contact run holding one strict frame extends through
+            the looser ones. A lift's planted feet jitter more than mocap's: across rigs with
+            noise, gaps and outliers, 2 instead of mocap's 1.5 finds 72 % of the true contact
+            frames instead of 57 % (precision 0.96 and 0.98) and skating falls from 0.56x to
+            0.44x of the lift without contact.
         lock_feet: with ``ground_contact``, pin each planted foot to its contact run's mean
             ground-plane position, re-solving the knee (:mod:`~motionprior.reconstruct.footlock`):
             it removes the feet's own jitter, which a rigid correction cannot.
@@ -119,6 +125,7 @@ class ReconstructConfig:
     contact_smooth: float = 0.05
     slide_smooth: float = 0.05
     contact_speed_smooth: float = 0.066
+    contact_hysteresis: float = 2.0
     lock_feet: bool = True
     lock_blend: int = 3
     adapt_proportions: bool = True
@@ -166,6 +173,7 @@ class ReconstructConfig:
             (self.depth_smooth_s >= 0, f"depth_smooth_s must be >= 0 seconds (0 = off); got {self.depth_smooth_s!r}"),
             (self.smooth_s >= 0, f"smooth_s must be >= 0 seconds (0 = off); got {self.smooth_s!r}"),
             (self.contact_speed_smooth >= 0, f"contact_speed_smooth must be >= 0 seconds; got {self.contact_speed_smooth!r}"),
+            (self.contact_hysteresis >= 1, f"contact_hysteresis must be >= 1; got {self.contact_hysteresis!r}"),
             (isinstance(self.lock_blend, int) and not isinstance(self.lock_blend, bool) and self.lock_blend >= 0,
              f"lock_blend must be an int >= 0 frames; got {self.lock_blend!r}"),
             (0.5 <= self.proportion_quantile <= 1.0,

@@ -164,6 +164,16 @@ def test_the_fast_preset_solves_fewer_hypotheses_and_components_and_still_lifts(
     assert fast.joints3d.shape == default.joints3d.shape
 
 
+def test_a_wider_contact_hysteresis_only_extends_the_contact_runs(synth, walk):
+    prior, _, _ = synth
+    y, _ = walk
+    strict, wide = (reconstruct(y, prior, contact_hysteresis=h).contacts for h in (1.0, 2.5))
+    assert not (strict & ~wide).any()  # the same runs, longer
+    assert int(wide.sum()) > int(strict.sum()) > 0
+    with pytest.raises(MotionPriorError, match="contact_hysteresis"):
+        ReconstructConfig(contact_hysteresis=0.5)
+
+
 def test_missing_points_ignore_their_values(synth, walk):
     prior, _, _ = synth
     y, _ = walk
