@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import MappingProxyType
 
 from ..errors import MotionPriorError
 
 
 #: The fields that :meth:`ReconstructConfig.fast` changes (``configs/reconstruct/fast.yaml``).
-FAST = {"num_yaw_starts": 6, "keep_hypotheses": 3, "top_components": 3}
+FAST = MappingProxyType({"num_yaw_starts": 6, "keep_hypotheses": 3, "top_components": 3})
 
 
 @dataclass(frozen=True)
