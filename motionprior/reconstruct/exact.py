@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import torch
 
 from ..camera import projection_matrix
-from .posterior import PriorTensors, flagged_points, gaussian_solve
+from .posterior import PriorTensors, chunks, flagged_points, gaussian_solve
 
 #: Weights within this of 1 count as 1; smaller ones (missing, outliers) get an exact correction.
 WEIGHT_TOL = 1e-3
@@ -203,9 +203,6 @@ def chosen_point_variance(pt: PriorTensors, st: SubspaceTensors, comp: torch.Ten
             ``(B, 2)``: the camera and weights of the exact E-step that chose ``comp``.
     """
     y = torch.zeros(*w.shape, 2, dtype=pt.means.dtype)  # the covariance does not depend on y
-    out = []
-    for s in range(0, comp.shape[0], chunk):
-        c = slice(s, s + chunk)
-        post = exact_posteriors(pt, st, comp[c, None], y[c], w[c], theta[c], scale[c], offset[c], sigma, pitch, roll)
-        out.append(exact_point_variance(st, post.chol[:, 0]))
-    return torch.cat(out)
+    return torch.cat([exact_point_variance(st, exact_posteriors(
+        pt, st, comp[c, None], y[c], w[c], theta[c], scale[c], offset[c], sigma, pitch, roll).chol[:, 0])
+        for c in chunks(comp.shape[0], chunk)])

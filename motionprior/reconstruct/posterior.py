@@ -83,6 +83,12 @@ def component_snippets(pt: PriorTensors, comp: torch.Tensor, coeff: torch.Tensor
     return out
 
 
+def chunks(n: int, size: int):
+    """Slices of ``range(n)`` of at most ``size`` elements."""
+    for s in range(0, n, size):
+        yield slice(s, min(n, s + size))
+
+
 def flagged_points(flag: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """The flagged points of every row that has any, padded to the longest list.
 

@@ -11,7 +11,7 @@ from ..camera import project
 from .camera_fit import fit_scale_offset, refine_yaw
 from .config import ReconstructConfig
 from .exact import SubspaceTensors, effective_weights, exact_posteriors, subspace_snippets
-from .posterior import PriorMoments, PriorTensors, component_snippets, moment_posteriors, prior_tensors
+from .posterior import PriorMoments, PriorTensors, chunks, component_snippets, moment_posteriors, prior_tensors
 from .refine import refine_map
 from .robust import body_size, point_log_likelihood
 
@@ -42,12 +42,6 @@ class Hypotheses:
     objective: torch.Tensor
     inlier: torch.Tensor
     responsibilities: torch.Tensor
-
-
-def chunks(n: int, size: int):
-    """Slices of ``range(n)`` of at most ``size`` elements."""
-    for s in range(0, n, size):
-        yield slice(s, min(n, s + size))
 
 
 def _screen(pt, screen, comps, y, w, theta, scale, offset, cfg, chunk, keep):
