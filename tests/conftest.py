@@ -2,6 +2,7 @@ import os
 from pathlib import Path
 
 import pytest
+import torch
 
 
 def data_root() -> Path:
@@ -31,3 +32,13 @@ def jhmdb_clip(shared_data) -> Path:
     if not folder.is_dir():
         pytest.skip(f"{folder} is missing (MOTIONPRIOR_DATA has no video/jhmdb_goalkeeping)")
     return folder
+
+
+@pytest.fixture(scope="module")
+def one_thread():
+    """One torch thread for a module of small-matrix tests (faster, and it does not fight a busy
+    machine); the count is restored after the module."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

@@ -23,7 +23,7 @@ from motionprior.synth import generate_motion
 FPS = 30.0
 YAW, PITCH = 0.6, 0.3  # radians; the camera looks down by about 17 degrees
 
-torch.set_num_threads(1)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 def _drift(T, seed, span=0.2):
