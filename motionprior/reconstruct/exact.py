@@ -20,7 +20,7 @@ points, ``d`` the subspace dimension.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import torch
 
@@ -99,10 +99,114 @@ def subspace_snippets(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor
     return pt.means[comps] + torch.einsum("pkd,...d->...pk", st.E, coeff)
 
 
+@dataclass
+class ImageTerms:
+    """The image's share of the exact E-step for ``B`` batch elements, shared by all their
+    components: the sums over weighted points that :func:`component_posteriors` combines with
+    each component's precision. Index it (``terms[c]``) to take some batch elements.
+
+    Attributes:
+        img: ``(B, d, d)`` ``E^T H^T W H E`` for unit scale (``W`` the inlier weights).
+        Emu: ``(B, K, d)`` and mumu ``(B, K)``: the same moments with the component means.
+        Ez: ``(B, d)``, zmu ``(B, K)``, yy ``(B,)``: the weighted image points' moments.
+        scale: ``(B,)`` pixels per metre.
+        logdet_noise: ``(B,)`` ``log det`` of the points' noise covariance (``sigma^2 / w``).
+        n_obs: ``(B,)`` observed coordinates.
+    """
+
+    img: torch.Tensor
+    Emu: torch.Tensor
+    mumu: torch.Tensor
+    Ez: torch.Tensor
+    zmu: torch.Tensor
+    yy: torch.Tensor
+    scale: torch.Tensor
+    logdet_noise: torch.Tensor
+    n_obs: torch.Tensor
+
+    def __getitem__(self, idx) -> "ImageTerms":
+        return ImageTerms(*(getattr(self, f.name)[idx] for f in fields(self)))
+
+
+def _subtract_low_weight(img, Emu, mumu, Pu, E, means, w, low, group: int = 16) -> None:
+    """Subtract ``(1 - w)`` times the low-weight points' terms from ``img (B, d, d)``,
+    ``Emu (B, K, d)`` and ``mumu (B, K)`` in place.
+
+    Rows are taken in groups of similar counts of low-weight points, each padded to its own
+    longest list: a few rows with many outliers then do not pad every other row.
+    """
+    rows, order, valid = flagged_points(low)
+    counts = valid.sum(1)
+    by_count = counts.argsort()
+    K = means.shape[0]
+    for g in chunks(len(rows), group):
+        sel = by_count[g]
+        q = int(counts[sel].max())
+        r, o = rows[sel], order[sel, :q]
+        n = len(r)
+        dw = ((1 - w[r].gather(1, o)) * valid[sel, :q].to(w.dtype))[..., None].expand(n, q, 2).reshape(n, 2 * q)
+        PE = (Pu[r][:, None] @ E[o]).reshape(n, 2 * q, -1)                                   # (n, 2q, d)
+        Pmu = (means[:, o] @ Pu[r].transpose(1, 2)).permute(1, 0, 2, 3).reshape(n, K, 2 * q)  # (n, K, 2q)
+        img[r] -= (PE * dw[..., None]).transpose(1, 2) @ PE
+        Emu[r] -= (Pmu * dw[:, None]) @ PE
+        mumu[r] -= (Pmu * Pmu * dw[:, None]).sum(-1)
+
+
+def image_terms(pt: PriorTensors, st: SubspaceTensors, y: torch.Tensor, w: torch.Tensor, theta: torch.Tensor,
+                scale: torch.Tensor, offset: torch.Tensor, sigma: float, pitch: float = 0.0,
+                roll: float = 0.0) -> ImageTerms:
+    """:class:`ImageTerms` of ``B`` batch elements (arguments as in :func:`exact_posteriors`).
+
+    Every sum over points comes from the precomputed moments of :class:`SubspaceTensors`
+    minus ``(1 - w)`` times the low-weight points' own terms.
+    """
+    dt = pt.means.dtype
+    B, P = w.shape
+    y, w = y.to(dt), effective_weights(w.to(dt))
+    s = scale.to(dt)
+    Pu = projection_matrix(theta.to(dt), torch.ones_like(s), pitch, roll)            # (B, 2, 3)
+    PtP = torch.einsum("bik,bil->bkl", Pu, Pu)
+    E = st.E
+    img = torch.einsum("bkl,klde->bde", PtP, st.EE)                                  # (B, d, d)
+    Emu = torch.einsum("bkl,jkld->bjd", PtP, st.Emu)                                 # (B, K, d)
+    mumu = torch.einsum("bkl,jkl->bj", PtP, st.mumu)                                 # (B, K)
+    low = w < 1
+    if low.any():
+        _subtract_low_weight(img, Emu, mumu, Pu, E, pt.means, w, low)
+    v = offset.to(dt)[:, None]
+    yt = (y - v) * w[..., None]                                                      # w (y - v)
+    z = torch.einsum("bik,bpi->bpk", Pu, yt).reshape(B, 3 * P)                      # H^T N y / s, x sigma^2
+    on = w > 0
+    logdet_noise = 2.0 * torch.where(on, torch.log(sigma ** 2 / w.clamp_min(1e-300)), torch.zeros_like(w)).sum(1)
+    return ImageTerms(img, Emu, mumu, z @ E.reshape(3 * P, -1), z @ pt.means.reshape(pt.means.shape[0], 3 * P).T,
+                      (yt * (y - v)).sum((1, 2)), s, logdet_noise, 2.0 * on.to(dt).sum(1))
+
+
+def component_posteriors(st: SubspaceTensors, terms: ImageTerms, comps: torch.Tensor, sigma: float) -> ExactPosterior:
+    """Posterior means and evidences of components ``comps (B, C)`` given the image terms of
+    their ``B`` batch elements (one batched Cholesky solve of ``(B, C, d, d)``)."""
+    B = comps.shape[0]
+    rows_b = torch.arange(B)[:, None]
+    Emu, mumu, zmu = terms.Emu[rows_b, comps], terms.mumu[rows_b, comps], terms.zmu[rows_b, comps]
+    s = terms.scale
+    inv = 1.0 / sigma ** 2
+    d = terms.img.shape[-1]
+    Xi = st.precision.index_select(0, comps.flatten()).view(*comps.shape, d, d)     # (B, C, d, d)
+    Xi += ((inv * s[:, None, None] ** 2) * terms.img)[:, None]                       # in place: Xi is big
+    b = inv * s[:, None, None] * (terms.Ez[:, None] - s[:, None, None] * Emu)       # (B, C, d)
+    quad = inv * (terms.yy[:, None] - 2 * s[:, None] * zmu + s[:, None] ** 2 * mumu)
+    L, c, bc = gaussian_solve(Xi, b)
+    logdet = terms.logdet_noise[:, None] + st.logdet_cov[comps] + 2.0 * torch.log(
+        torch.diagonal(L, dim1=-2, dim2=-1)).sum(-1)
+    log_evidence = -0.5 * (quad - bc + logdet + terms.n_obs[:, None] * math.log(2 * math.pi))
+    return ExactPosterior(c, log_evidence, L)
+
+
 def exact_posteriors(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor, y: torch.Tensor,
                      w: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor,
                      sigma: float, pitch: float = 0.0, roll: float = 0.0) -> ExactPosterior:
-    """Posterior means and evidences of components ``comps`` under their dense covariances.
+    """Posterior means and evidences of components ``comps`` under their dense covariances:
+    :func:`image_terms`, then :func:`component_posteriors`.
 
     Example:
         >>> import torch, motionprior as mp
@@ -127,48 +231,7 @@ def exact_posteriors(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor,
     Returns:
         :class:`ExactPosterior`.
     """
-    dt = pt.means.dtype
-    B, P = w.shape
-    y, w = y.to(dt), w.to(dt)
-    w = effective_weights(w)
-    s = scale.to(dt)
-    Pu = projection_matrix(theta.to(dt), torch.ones_like(s), pitch, roll)            # (B, 2, 3)
-    PtP = torch.einsum("bik,bil->bkl", Pu, Pu)
-    E = st.E
-    # weighted moments over points: full ones minus (1 - w) times the low-weight points' terms
-    img = torch.einsum("bkl,klde->bde", PtP, st.EE)                                  # (B, d, d)
-    Emu = torch.einsum("bkl,jkld->bjd", PtP, st.Emu)                                 # (B, K, d)
-    mumu = torch.einsum("bkl,jkl->bj", PtP, st.mumu)                                 # (B, K)
-    low = w < 1
-    if low.any():
-        rows, order, valid = flagged_points(low)
-        dw = (1 - w[rows].gather(1, order)) * valid.to(dt)                                     # (R, q)
-        PE = torch.einsum("bik,bqkd->bqid", Pu[rows], E[order])                                # (R, q, 2, d)
-        Pmu = torch.einsum("bik,jbqk->bjqi", Pu[rows], pt.means[:, order])                      # (R, K, q, 2)
-        img[rows] -= torch.einsum("bqid,bq,bqie->bde", PE, dw, PE)
-        Emu[rows] -= torch.einsum("bqid,bq,bjqi->bjd", PE, dw, Pmu)
-        mumu[rows] -= torch.einsum("bjqi,bq,bjqi->bj", Pmu, dw, Pmu)
-    rows_b = torch.arange(B)[:, None]
-    Emu, mumu = Emu[rows_b, comps], mumu[rows_b, comps]                              # (B, C, d), (B, C)
-    yt = (y - offset.to(dt)[:, None]) * w[..., None]                                 # w (y - v)
-    z = torch.einsum("bik,bpi->bpk", Pu, yt).reshape(B, 3 * P)                      # H^T N y / s, x sigma^2
-    Ez = z @ E.reshape(3 * P, -1)                                                    # (B, d)
-    zmu = (z @ pt.means.reshape(pt.means.shape[0], 3 * P).T)[rows_b, comps]          # (B, C)
-    yy = (yt * (y - offset.to(dt)[:, None])).sum((1, 2))                            # sum w |y - v|^2
-    inv = 1.0 / sigma ** 2
-    d = img.shape[-1]
-    Xi = st.precision.index_select(0, comps.flatten()).view(*comps.shape, d, d)     # (B, C, d, d)
-    Xi += ((inv * s[:, None, None] ** 2) * img)[:, None]                             # in place: Xi is big
-    b = inv * s[:, None, None] * (Ez[:, None] - s[:, None, None] * Emu)             # (B, C, d)
-    quad = inv * (yy[:, None] - 2 * s[:, None] * zmu + s[:, None] ** 2 * mumu)
-    L, c, bc = gaussian_solve(Xi, b)
-    on = w > 0
-    n_obs = 2.0 * on.to(dt).sum(1)
-    logdet_noise = 2.0 * torch.where(on, torch.log(sigma ** 2 / w.clamp_min(1e-300)), torch.zeros_like(w)).sum(1)
-    logdet = logdet_noise[:, None] + st.logdet_cov[comps] + 2.0 * torch.log(
-        torch.diagonal(L, dim1=-2, dim2=-1)).sum(-1)
-    log_evidence = -0.5 * (quad - bc + logdet + n_obs[:, None] * math.log(2 * math.pi))
-    return ExactPosterior(c, log_evidence, L)
+    return component_posteriors(st, image_terms(pt, st, y, w, theta, scale, offset, sigma, pitch, roll), comps, sigma)
 
 
 def exact_point_variance(st: SubspaceTensors, chol: torch.Tensor) -> torch.Tensor:

@@ -199,6 +199,30 @@ def _subtract_shared(pt, pf, missing, r0, MM, Mmu, mumu, budget: int = 1 << 22) 
             mumu[idx] -= p @ dmumu[i]
 
 
+def _subtract_missing(pt, Pu, comps, missing, r0, MM, Mmu, mumu, group: int = 16) -> None:
+    """The missing points' share of the moments of components ``comps (B, C)``, subtracted in
+    place from ``MM (B, C, r0, r0)``, ``Mmu (B, C, r0)`` and ``mumu (B, C)``.
+
+    Rows are taken in groups of similar counts of missing points, each padded to its own
+    longest list (windows with long gaps then do not pad the others).
+    """
+    rows, order, valid = flagged_points(missing)
+    counts = valid.sum(1)
+    by_count = counts.argsort()
+    basis = pt.basis[..., :r0]
+    for g in chunks(len(rows), group):
+        sel = by_count[g]
+        q = int(counts[sel].max())
+        r, o = rows[sel], order[sel, :q]
+        cr = comps[r][:, :, None]                                                              # (n, C, 1)
+        Pk = Pu[r][:, None, None] * valid[sel, :q].to(Pu.dtype)[:, None, :, None, None]         # (n, 1, q, 2, 3)
+        MPt = (Pk @ basis[cr, o[:, None]]).flatten(2, 3)                                       # (n, C, 2q, r0)
+        muP = (Pk @ pt.means[cr, o[:, None]][..., None])[..., 0].flatten(2, 3)                 # (n, C, 2q)
+        MM[r] -= MPt.transpose(-1, -2) @ MPt
+        Mmu[r] -= (muP[..., None, :] @ MPt)[..., 0, :]
+        mumu[r] -= (muP * muP).sum(-1)
+
+
 def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask: torch.Tensor,
                       theta, scale, offset, sigma: float, pitch: float = 0.0, roll: float = 0.0,
                       comps: torch.Tensor | None = None,
@@ -238,16 +262,7 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     if missing.any() and _every_component(comps, K) and _shared_patterns(missing):
         _subtract_shared(pt, pf, missing, r0, MM, Mmu, mumu)
     elif missing.any():
-        rows, order, valid = flagged_points(missing)
-        cr = comps[rows]                                                                       # (R, C)
-        keep = valid.to(dt)[:, None, :, None]
-        Mq = pt.basis[..., :r0][cr[:, :, None], order[:, None, :]]                             # (R, C, q, 3, r0)
-        muq = pt.means[cr[:, :, None], order[:, None, :]]                                      # (R, C, q, 3)
-        MPt = (torch.einsum("bik,bjqkr->bjqir", Pu[rows], Mq) * keep[..., None]).flatten(2, 3)  # (R, C, 2q, r0)
-        muP = (torch.einsum("bik,bjqk->bjqi", Pu[rows], muq) * keep).flatten(2, 3)               # (R, C, 2q)
-        MM[rows] -= MPt.transpose(-1, -2) @ MPt
-        Mmu[rows] -= (MPt.transpose(-1, -2) @ muP[..., None])[..., 0]
-        mumu[rows] -= (muP * muP).sum(-1)
+        _subtract_missing(pt, Pu, comps, missing, r0, MM, Mmu, mumu)
     n_obs = 2.0 * m.sum(1)                                                               # (B,)
     yt = (y - offset.to(dt)[:, None]) * m[..., None]                                     # (B, P, 2)
     z = torch.einsum("bik,bpi->bpk", Pu, yt)                                             # (B, P, 3)

@@ -10,7 +10,7 @@ import torch
 from ..camera import project
 from .camera_fit import fit_scale_offset, refine_yaw
 from .config import ReconstructConfig
-from .exact import SubspaceTensors, effective_weights, exact_posteriors, subspace_snippets
+from .exact import SubspaceTensors, component_posteriors, effective_weights, image_terms, subspace_snippets
 from .posterior import PriorMoments, PriorTensors, chunks, component_snippets, moment_posteriors, prior_tensors
 from .refine import refine_map
 from .robust import body_size, point_log_likelihood
@@ -44,19 +44,34 @@ class Hypotheses:
     responsibilities: torch.Tensor
 
 
+#: Batch elements whose :class:`~motionprior.reconstruct.exact.ImageTerms` are computed at once
+#: (their ``(n, d, d)`` image moments are a few MB; per-call overheads dominate small batches).
+_TERMS_BATCH = 64
+
+
+def _posteriors(pt, st, comps, y, w, theta, scale, offset, cfg, chunk):
+    """``(c, post)`` for slices ``c`` of at most ``chunk`` batch elements: the image terms are
+    computed for :data:`_TERMS_BATCH` elements at a time, the component solves per ``chunk``
+    (small chunks keep the ``(chunk, C, d, d)`` precisions in cache: the solve is memory-bound)."""
+    for outer in chunks(y.shape[0], _TERMS_BATCH):
+        terms = image_terms(pt, st, y[outer], w[outer], theta[outer], scale[outer], offset[outer], cfg.sigma,
+                            cfg.pitch, cfg.roll)
+        for inner in chunks(outer.stop - outer.start, chunk):
+            c = slice(outer.start + inner.start, outer.start + inner.stop)
+            yield c, component_posteriors(st, terms[inner], comps[c], cfg.sigma)
+
+
 def _screen(pt, screen, comps, y, w, theta, scale, offset, cfg, chunk, keep):
     """The ``keep`` best of ``comps (B, C)`` by the exact E-step in the fewer directions of
     ``screen`` (:class:`SubspaceTensors`)."""
-    lp = torch.cat([pt.log_weights[comps[c]] + exact_posteriors(
-        pt, screen, comps[c], y[c], w[c], theta[c], scale[c], offset[c], cfg.sigma, cfg.pitch, cfg.roll).log_evidence
-        for c in chunks(y.shape[0], chunk)])
+    lp = torch.cat([pt.log_weights[comps[c]] + post.log_evidence
+                    for c, post in _posteriors(pt, screen, comps, y, w, theta, scale, offset, cfg, chunk)])
     return comps.gather(1, lp.topk(keep, dim=1).indices)
 
 
 def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, keep=None):
-    """:func:`exact_posteriors` in chunks; keeps each element's best component.
-
-    Small chunks keep the ``(chunk, C, d, d)`` precisions in cache (the solve is memory-bound).
+    """The exact E-step (:func:`~motionprior.reconstruct.exact.exact_posteriors`) in chunks;
+    keeps each element's best component.
 
     With ``screen`` (:class:`SubspaceTensors` of fewer directions), the components are first
     ranked in that subspace (:func:`_screen`) and only the best ``keep`` (default
@@ -70,9 +85,7 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
         comps = _screen(pt, screen, comps, y, w, theta, scale, offset, cfg, 4 * chunk, keep)
     lp = torch.empty(comps.shape, dtype=pt.means.dtype)
     snip = torch.empty(B, *pt.means.shape[1:], dtype=pt.means.dtype)
-    for c in chunks(B, chunk):
-        post = exact_posteriors(pt, st, comps[c], y[c], w[c], theta[c], scale[c], offset[c], cfg.sigma,
-                                cfg.pitch, cfg.roll)
+    for c, post in _posteriors(pt, st, comps, y, w, theta, scale, offset, cfg, chunk):
         log_post = pt.log_weights[comps[c]] + post.log_evidence
         best = log_post.argmax(1)
         ar = torch.arange(len(best))

@@ -119,13 +119,13 @@ def test_iter_screen_solves_one_component_in_full_and_changes_little(synth, walk
     prior, _, _ = synth
     y, true_cam = walk
     calls = []
-    real = solver.exact_posteriors
+    real = solver.component_posteriors
 
-    def spy(pt, st, comps, *args, **kw):
+    def spy(st, terms, comps, *args, **kw):
         calls.append((st.E.shape[-1], comps.shape[1]))
-        return real(pt, st, comps, *args, **kw)
+        return real(st, terms, comps, *args, **kw)
 
-    monkeypatch.setattr(solver, "exact_posteriors", spy)
+    monkeypatch.setattr(solver, "component_posteriors", spy)
     opts = dict(ground_contact=False, exact_dim=60, top_components=4, exact_iters=1)
     screened = reconstruct(y, prior, iter_screen_dim=12, **opts)
     first = {c for c in calls}
@@ -145,14 +145,14 @@ def test_the_fast_preset_solves_fewer_hypotheses_and_components_and_still_lifts(
     prior, _, _ = synth
     y, true_cam = walk
     widths, rows = [], []
-    real = solver.exact_posteriors
+    real = solver.component_posteriors
 
-    def spy(pt, st, comps, *args, **kw):
+    def spy(st, terms, comps, *args, **kw):
         widths.append(comps.shape[1])
         rows.append(comps.shape[0])
-        return real(pt, st, comps, *args, **kw)
+        return real(st, terms, comps, *args, **kw)
 
-    monkeypatch.setattr(solver, "exact_posteriors", spy)
+    monkeypatch.setattr(solver, "component_posteriors", spy)
     default = reconstruct(y, prior, ground_contact=False)
     default_widths, default_rows = max(widths), sum(rows)
     widths.clear(); rows.clear()
@@ -395,6 +395,38 @@ def test_starts_sharing_a_missing_pattern_share_its_sums_exactly(synth, monkeypa
         monkeypatch.undo()
         for a, b in zip(shared, per_row):
             torch.testing.assert_close(a, b)
+
+
+def test_rows_grouped_by_their_count_of_missing_or_low_weight_points_match_row_by_row(synth):
+    """Both E-steps pad the rows' lists of dropped points per group of similar counts: a batch
+    of rows with 0 to 180 such points must give what each row gives alone."""
+    from motionprior.reconstruct.exact import SubspaceTensors, exact_posteriors
+    from motionprior.reconstruct.posterior import PriorMoments, moment_posteriors
+
+    prior, x, _ = synth
+    pt = PriorTensors.from_prior(prior)
+    mom, st = PriorMoments.from_tensors(pt), SubspaceTensors.from_tensors(pt, dim=40)
+    g = torch.Generator().manual_seed(5)
+    B = 40
+    X = x[torch.arange(B) * 3].double().reshape(B, 220, 3)
+    th = torch.rand(B, generator=g, dtype=F64) * 6
+    s, v = 80 + 60 * torch.rand(B, generator=g, dtype=F64), torch.full((B, 2), 200.0, dtype=F64)
+    y = project(X, th, s, v) + torch.randn(B, 220, 2, generator=g, dtype=F64)
+    share = torch.linspace(0.0, 0.8, B)[torch.randperm(B, generator=g)][:, None]   # rows differ in count
+    mask = torch.rand(B, 220, generator=g) >= share
+    w = torch.where(torch.rand(B, 220, generator=g) < share, 0.5 * torch.rand(B, 220, generator=g, dtype=F64),
+                    torch.ones(B, 220, dtype=F64))
+    comps = torch.stack([torch.randperm(prior.num_components, generator=g)[:3] for _ in range(B)])
+    batch = (moment_posteriors(pt, mom, y, mask, th, s, v, 2.0, comps=comps),
+             exact_posteriors(pt, st, comps, y, w, th, s, v, 2.0))
+    for b in range(B):
+        one = slice(b, b + 1)
+        alone = moment_posteriors(pt, mom, y[one], mask[one], th[one], s[one], v[one], 2.0, comps=comps[one])
+        for mine, theirs in zip(batch[0], alone):
+            torch.testing.assert_close(mine[one], theirs)
+        post = exact_posteriors(pt, st, comps[one], y[one], w[one], th[one], s[one], v[one], 2.0)
+        torch.testing.assert_close(batch[1].coeff[one], post.coeff)
+        torch.testing.assert_close(batch[1].log_evidence[one], post.log_evidence)
 
 
 @pytest.mark.parametrize("small", [1 << 21, 0])  # a small batch's gather, and the per-component loop
