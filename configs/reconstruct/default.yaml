@@ -7,7 +7,7 @@ outlier_screen: 0.1   # body sizes from a point's running-median track that star
 stride: 5             # frames between snippet starts (< 11 blends overlapping snippets)
 num_yaw_starts: 8     # multi-start yaw search
 em_iters: 3
-keep_hypotheses: 6    # per snippet, for the sequence-level (DP) choice
+keep_hypotheses: 5    # per snippet, for the sequence-level (DP) choice
 screen_components: 8  # components kept per hypothesis after the first (all-component) E-step
 screen_rank: 12       # directions per component in that screening E-step
 top_components: 8     # components given the exact E-steps

@@ -31,6 +31,9 @@ class ReconstructConfig:
         num_yaw_starts: starting yaws of the multi-start search (evenly spaced over 360 deg).
         em_iters: EM iterations (closed-form posterior, camera update, inlier weights).
         keep_hypotheses: camera hypotheses per snippet kept for the sequence-level choice.
+            On held-out CMU, 5 gives the errors of 6 to 0.1 mm on clean, gappy and outlier 2D
+            (variant e 0.4 mm better, its flips 1.9 -> 2.4 %) and is 1.2x faster; 4 raises e's
+            flips to 4.4 %.
         screen_components: components kept per hypothesis after the first, all-component E-step.
         screen_rank: leading directions per component in that first E-step (the rest join its
             leftover variance); it only ranks components, so a few suffice.
@@ -102,7 +105,7 @@ class ReconstructConfig:
     stride: int = 5
     num_yaw_starts: int = 8
     em_iters: int = 3
-    keep_hypotheses: int = 6
+    keep_hypotheses: int = 5
     screen_components: int = 8
     screen_rank: int = 12
     top_components: int = 8

@@ -158,7 +158,7 @@ def test_the_fast_preset_solves_fewer_hypotheses_and_components_and_still_lifts(
     widths.clear(); rows.clear()
     fast = reconstruct(y, prior, config=ReconstructConfig.fast(ground_contact=False))
     assert (default_widths, max(widths)) == (8, 3)
-    assert sum(rows) * 2 == default_rows  # 3 hypotheses per window instead of 6
+    assert sum(rows) * 5 == default_rows * 3  # 3 hypotheses per window instead of 5
     flat = torch.cat([true_cam[..., :2], torch.zeros_like(true_cam[..., :1])], -1)
     assert float(p_mpjpe(fast.joints3d.double(), true_cam)) < 0.6 * float(p_mpjpe(flat, true_cam))
     assert fast.joints3d.shape == default.joints3d.shape
