@@ -25,7 +25,7 @@ from dataclasses import dataclass, fields
 import torch
 
 from ..camera import projection_matrix
-from .posterior import PriorTensors, chunks, flagged_points, gaussian_solve
+from .posterior import PriorTensors, chunks, flagged_groups, gaussian_solve
 
 #: Weights within this of 1 count as 1; smaller ones (missing, outliers) get an exact correction.
 WEIGHT_TOL = 1e-3
@@ -128,23 +128,13 @@ class ImageTerms:
         return ImageTerms(*(getattr(self, f.name)[idx] for f in fields(self)))
 
 
-def _subtract_low_weight(img, Emu, mumu, Pu, E, means, w, low, group: int = 16) -> None:
+def _subtract_low_weight(img, Emu, mumu, Pu, E, means, w, low) -> None:
     """Subtract ``(1 - w)`` times the low-weight points' terms from ``img (B, d, d)``,
-    ``Emu (B, K, d)`` and ``mumu (B, K)`` in place.
-
-    Rows are taken in groups of similar counts of low-weight points, each padded to its own
-    longest list: a few rows with many outliers then do not pad every other row.
-    """
-    rows, order, valid = flagged_points(low)
-    counts = valid.sum(1)
-    by_count = counts.argsort()
+    ``Emu (B, K, d)`` and ``mumu (B, K)`` in place."""
     K = means.shape[0]
-    for g in chunks(len(rows), group):
-        sel = by_count[g]
-        q = int(counts[sel].max())
-        r, o = rows[sel], order[sel, :q]
-        n = len(r)
-        dw = ((1 - w[r].gather(1, o)) * valid[sel, :q].to(w.dtype))[..., None].expand(n, q, 2).reshape(n, 2 * q)
+    for r, o, valid in flagged_groups(low):
+        n, q = o.shape
+        dw = ((1 - w[r].gather(1, o)) * valid.to(w.dtype))[..., None].expand(n, q, 2).reshape(n, 2 * q)
         PE = (Pu[r][:, None] @ E[o]).reshape(n, 2 * q, -1)                                   # (n, 2q, d)
         Pmu = (means[:, o] @ Pu[r].transpose(1, 2)).permute(1, 0, 2, 3).reshape(n, K, 2 * q)  # (n, K, 2q)
         img[r] -= (PE * dw[..., None]).transpose(1, 2) @ PE

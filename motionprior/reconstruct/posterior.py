@@ -106,6 +106,23 @@ def flagged_points(flag: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torc
     return rows, order, torch.arange(q)[None] < counts[:, None]
 
 
+def flagged_groups(flag: torch.Tensor, size: int = 16):
+    """:func:`flagged_points` in groups of at most ``size`` rows with similar counts, each
+    padded to its own longest list (a few rows with many flagged points then do not pad all
+    the others).
+
+    Yields:
+        ``(rows (n,), order (n, q), valid (n, q) bool)`` per group.
+    """
+    rows, order, valid = flagged_points(flag)
+    counts = valid.sum(1)
+    by_count = counts.argsort()
+    for g in chunks(len(rows), size):
+        sel = by_count[g]
+        q = int(counts[sel].max())
+        yield rows[sel], order[sel, :q], valid[sel, :q]
+
+
 @dataclass(frozen=True)
 class PriorMoments:
     """Sums over points of products of the prior's per-point tensors, for the fast E-step.
@@ -199,23 +216,13 @@ def _subtract_shared(pt, pf, missing, r0, MM, Mmu, mumu, budget: int = 1 << 22) 
             mumu[idx] -= p @ dmumu[i]
 
 
-def _subtract_missing(pt, Pu, comps, missing, r0, MM, Mmu, mumu, group: int = 16) -> None:
+def _subtract_missing(pt, Pu, comps, missing, r0, MM, Mmu, mumu) -> None:
     """The missing points' share of the moments of components ``comps (B, C)``, subtracted in
-    place from ``MM (B, C, r0, r0)``, ``Mmu (B, C, r0)`` and ``mumu (B, C)``.
-
-    Rows are taken in groups of similar counts of missing points, each padded to its own
-    longest list (windows with long gaps then do not pad the others).
-    """
-    rows, order, valid = flagged_points(missing)
-    counts = valid.sum(1)
-    by_count = counts.argsort()
+    place from ``MM (B, C, r0, r0)``, ``Mmu (B, C, r0)`` and ``mumu (B, C)``."""
     basis = pt.basis[..., :r0]
-    for g in chunks(len(rows), group):
-        sel = by_count[g]
-        q = int(counts[sel].max())
-        r, o = rows[sel], order[sel, :q]
+    for r, o, valid in flagged_groups(missing):
         cr = comps[r][:, :, None]                                                              # (n, C, 1)
-        Pk = Pu[r][:, None, None] * valid[sel, :q].to(Pu.dtype)[:, None, :, None, None]         # (n, 1, q, 2, 3)
+        Pk = Pu[r][:, None, None] * valid.to(Pu.dtype)[:, None, :, None, None]                  # (n, 1, q, 2, 3)
         MPt = (Pk @ basis[cr, o[:, None]]).flatten(2, 3)                                       # (n, C, 2q, r0)
         muP = (Pk @ pt.means[cr, o[:, None]][..., None])[..., 0].flatten(2, 3)                 # (n, C, 2q)
         MM[r] -= MPt.transpose(-1, -2) @ MPt
