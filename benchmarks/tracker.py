@@ -12,7 +12,9 @@ Cases:
    frame 0 (the points JHMDB lacks are filled from body proportions); the shipped MediaPipe
    pseudo-labels are scored the same way, as a reference for what a modern detector gets under
    this annotation's conventions (it is not a tracker: it sees every frame afresh), and the
-   full tracker is also run with them as detections to favour (beyond the paper);
+   full tracker is also run with them as detections to favour (beyond the paper); each
+   method's PCK minus the full tracker's comes with a 95 % interval from resampling the frames
+   (the same draws for all methods);
 3. frames per second at 320x240 and 640x480.
 
 Methods: the full tracker (multi-frame templates, support maps, 3D feedback from the prior),
@@ -131,8 +133,9 @@ def run_jhmdb(prior, root: Path) -> None:
     height = gt[:, :, 1].max(1) - gt[:, :, 1].min(1)
     torso = np.linalg.norm(gt[:, 0] - 0.5 * (gt[:, 5] + gt[:, 6]), axis=-1)
     box = np.maximum(np.ptp(gt[:, :, 0], 1), np.ptp(gt[:, :, 1], 1))   # JHMDB's usual PCK scale
-    print("\n| JHMDB goalkeeping (40 frames) | median error / body height % | PCK@0.2 torso % | PCK@0.2 box % | frames/s |")
-    print("|---|---|---|---|---|")
+    print("\n| JHMDB goalkeeping (40 frames) | median error / body height % | PCK@0.2 torso % | PCK@0.2 box % "
+          "| PCK torso minus full's, 95 % CI | frames/s |")
+    print("|---|---|---|---|---|---|")
     results = {m: track(frames, init, prior=prior, **o) for m, o in METHODS.items()}
     labels = sorted((clip / "pseudo_labels").glob("*.mediapipe_pose_full.json"))
     mediapipe = load_mediapipe_json(labels[0]) if labels else None
@@ -146,12 +149,19 @@ def run_jhmdb(prior, root: Path) -> None:
     if mediapipe is not None:  # a detector's error under the same conventions: what the annotation allows
         rows.append(("mediapipe_pseudo_labels (reference)", mediapipe.points, "–"))
     errors = {}
+    # frames resampled with replacement, the same draws for every method: a paired interval
+    draws = np.random.default_rng(0).integers(0, len(gt), (2000, len(gt)))
+    full_hit = None
     for method, pts, fps in rows:
         err = errors[method] = np.linalg.norm(pts[:, idx] - gt, axis=-1)   # (T, 15)
         med = 100 * np.nanmedian(err / height[:, None])
-        pck = 100 * (err <= 0.2 * torso[:, None]).mean()
+        hit = err <= 0.2 * torso[:, None]
+        full_hit = hit if full_hit is None else full_hit
+        diff = 100 * (hit[draws].mean((1, 2)) - full_hit[draws].mean((1, 2)))
+        lo, hi = np.percentile(diff, [2.5, 97.5])
         pck_box = 100 * (err <= 0.2 * box[:, None]).mean()
-        print(f"| {method} | {med:.1f} | {pck:.1f} | {pck_box:.1f} | {fps} |", flush=True)
+        ci = "–" if hit is full_hit else f"{lo:+.1f} to {hi:+.1f}"
+        print(f"| {method} | {med:.1f} | {100 * hit.mean():.1f} | {pck_box:.1f} | {ci} | {fps} |", flush=True)
     if mediapipe is not None:
         print("\nPCK@0.2 per JHMDB joint, full tracker / MediaPipe pseudo-labels:")
         for name, method in (("full", "full"), ("mediapipe", rows[-1][0])):
