@@ -22,14 +22,23 @@ from .solver import solve_snippets
 from .stitch import align_depths, blend, camera_points, choose_hypotheses, transition_costs
 
 
+def _as_cpu_float64(x) -> torch.Tensor:
+    """A tensor or array as a CPU float64 tensor (a tensor on another device is copied)."""
+    return (x.detach() if torch.is_tensor(x) else torch.as_tensor(np.asarray(x))).to("cpu", torch.float64)
+
+
 def _validate(points2d, confidence, prior) -> tuple[torch.Tensor, torch.Tensor]:
-    pts = torch.as_tensor(np.asarray(points2d) if not torch.is_tensor(points2d) else points2d).to(torch.float64)
+    devices = sorted({str(b.device) for b in prior.buffers()})
+    if devices != ["cpu"]:
+        raise MotionPriorError(f"reconstruct() solves on the CPU (float64 batched solves); the prior's buffers are on "
+                               f"{', '.join(devices)}: pass prior.cpu() or a CPU copy of it")
+    pts = _as_cpu_float64(points2d)
     if pts.dim() != 3 or pts.shape[1:] != (NUM_JOINTS, 2) or pts.shape[0] < 1:
         raise MotionPriorError(f"points2d must have shape (T, {NUM_JOINTS}, 2) with T >= 1, pixels; "
                                f"got {tuple(pts.shape)}")
     mask = torch.isfinite(pts).all(-1)
     if confidence is not None:
-        conf = torch.as_tensor(np.asarray(confidence) if not torch.is_tensor(confidence) else confidence).to(torch.float64)
+        conf = _as_cpu_float64(confidence)
         if conf.shape != pts.shape[:2]:
             raise MotionPriorError(f"confidence must have shape (T, {NUM_JOINTS}) = {tuple(pts.shape[:2])}; "
                                    f"got {tuple(conf.shape)}")
@@ -76,7 +85,8 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
         points2d: ``(T, J, 2)`` pixels (u right, v down), ``J = 20`` in
             :data:`~motionprior.JOINT_NAMES` order; NaN marks a missing point. Any ``T >= 1``:
             a sequence shorter than a snippet is padded with missing frames and reconstructed.
-        prior: a :class:`~motionprior.SnippetPrior`; the input is assumed to be at its fps.
+        prior: a :class:`~motionprior.SnippetPrior` on the CPU (the solves run there in
+            float64; points on another device are copied); the input is assumed to be at its fps.
         confidence: optional ``(T, J)`` in [0, 1]; 0 means missing.
         config: a :class:`ReconstructConfig`; keyword ``options`` override its fields.
 

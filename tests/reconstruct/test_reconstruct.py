@@ -1,5 +1,6 @@
 """reconstruct(): the closed-form posterior, robustness, stitching, and input checks."""
 
+import copy
 import math
 
 import numpy as np
@@ -264,6 +265,8 @@ def test_bad_input_errors(synth, walk):
     other = SnippetPrior(PriorConfig(num_components=2, rank=2), SnippetLayout(11, 30.0, tuple(f"j{i}" for i in range(20))))
     with pytest.raises(MotionPriorError, match="not motionprior's 20 body points"):
         reconstruct(y, other)
+    with pytest.raises(MotionPriorError, match=r"on the CPU .*buffers are on meta: pass prior.cpu\(\)"):
+        reconstruct(y, copy.deepcopy(prior).to("meta"))
     with pytest.raises(MotionPriorError, match="sigma"):
         ReconstructConfig(sigma=0.0)
 
