@@ -151,16 +151,18 @@ def run_jhmdb(prior, root: Path) -> None:
     errors = {}
     # frames resampled with replacement, the same draws for every method: a paired interval
     draws = np.random.default_rng(0).integers(0, len(gt), (2000, len(gt)))
-    full_hit = None
+    full_pck = None                                                      # rows start with "full"
     for method, pts, fps in rows:
         err = errors[method] = np.linalg.norm(pts[:, idx] - gt, axis=-1)   # (T, 15)
         med = 100 * np.nanmedian(err / height[:, None])
         hit = err <= 0.2 * torso[:, None]
-        full_hit = hit if full_hit is None else full_hit
-        diff = 100 * (hit[draws].mean((1, 2)) - full_hit[draws].mean((1, 2)))
-        lo, hi = np.percentile(diff, [2.5, 97.5])
+        pck = 100 * hit[draws].mean((1, 2))                              # (2000,) resampled PCK
         pck_box = 100 * (err <= 0.2 * box[:, None]).mean()
-        ci = "–" if hit is full_hit else f"{lo:+.1f} to {hi:+.1f}"
+        if method == "full":
+            full_pck, ci = pck, "–"
+        else:
+            lo, hi = np.percentile(pck - full_pck, [2.5, 97.5])
+            ci = f"{lo:+.1f} to {hi:+.1f}"
         print(f"| {method} | {med:.1f} | {100 * hit.mean():.1f} | {pck_box:.1f} | {ci} | {fps} |", flush=True)
     if mediapipe is not None:
         print("\nPCK@0.2 per JHMDB joint, full tracker / MediaPipe pseudo-labels:")

@@ -110,8 +110,11 @@ class ImageTerms:
         Emu: ``(B, K, d)`` and mumu ``(B, K)``: the same moments with the component means.
         Ez: ``(B, d)``, zmu ``(B, K)``, yy ``(B,)``: the weighted image points' moments.
         scale: ``(B,)`` pixels per metre.
-        logdet_noise: ``(B,)`` ``log det`` of the points' noise covariance (``sigma^2 / w``).
+        log_w: ``(B,)`` ``sum log w`` over the observed coordinates (the noise covariance
+            ``sigma^2 / w`` has ``log det = n_obs log sigma^2 - log_w``).
         n_obs: ``(B,)`` observed coordinates.
+
+    The terms do not depend on ``sigma``; :func:`component_posteriors` applies it.
     """
 
     img: torch.Tensor
@@ -121,7 +124,7 @@ class ImageTerms:
     zmu: torch.Tensor
     yy: torch.Tensor
     scale: torch.Tensor
-    logdet_noise: torch.Tensor
+    log_w: torch.Tensor
     n_obs: torch.Tensor
 
     def __getitem__(self, idx) -> "ImageTerms":
@@ -143,8 +146,7 @@ def _subtract_low_weight(img, Emu, mumu, Pu, E, means, w, low) -> None:
 
 
 def image_terms(pt: PriorTensors, st: SubspaceTensors, y: torch.Tensor, w: torch.Tensor, theta: torch.Tensor,
-                scale: torch.Tensor, offset: torch.Tensor, sigma: float, pitch: float = 0.0,
-                roll: float = 0.0) -> ImageTerms:
+                scale: torch.Tensor, offset: torch.Tensor, pitch: float = 0.0, roll: float = 0.0) -> ImageTerms:
     """:class:`ImageTerms` of ``B`` batch elements (arguments as in :func:`exact_posteriors`).
 
     Every sum over points comes from the precomputed moments of :class:`SubspaceTensors`
@@ -167,9 +169,9 @@ def image_terms(pt: PriorTensors, st: SubspaceTensors, y: torch.Tensor, w: torch
     yt = (y - v) * w[..., None]                                                      # w (y - v)
     z = torch.einsum("bik,bpi->bpk", Pu, yt).reshape(B, 3 * P)                      # H^T N y / s, x sigma^2
     on = w > 0
-    logdet_noise = 2.0 * torch.where(on, torch.log(sigma ** 2 / w.clamp_min(1e-300)), torch.zeros_like(w)).sum(1)
+    log_w = 2.0 * torch.where(on, torch.log(w.clamp_min(1e-300)), torch.zeros_like(w)).sum(1)
     return ImageTerms(img, Emu, mumu, z @ E.reshape(3 * P, -1), z @ pt.means.reshape(pt.means.shape[0], 3 * P).T,
-                      (yt * (y - v)).sum((1, 2)), s, logdet_noise, 2.0 * on.to(dt).sum(1))
+                      (yt * (y - v)).sum((1, 2)), s, log_w, 2.0 * on.to(dt).sum(1))
 
 
 def component_posteriors(st: SubspaceTensors, terms: ImageTerms, comps: torch.Tensor, sigma: float) -> ExactPosterior:
@@ -186,7 +188,8 @@ def component_posteriors(st: SubspaceTensors, terms: ImageTerms, comps: torch.Te
     b = inv * s[:, None, None] * (terms.Ez[:, None] - s[:, None, None] * Emu)       # (B, C, d)
     quad = inv * (terms.yy[:, None] - 2 * s[:, None] * zmu + s[:, None] ** 2 * mumu)
     L, c, bc = gaussian_solve(Xi, b)
-    logdet = terms.logdet_noise[:, None] + st.logdet_cov[comps] + 2.0 * torch.log(
+    logdet_noise = terms.n_obs * math.log(sigma ** 2) - terms.log_w
+    logdet = logdet_noise[:, None] + st.logdet_cov[comps] + 2.0 * torch.log(
         torch.diagonal(L, dim1=-2, dim2=-1)).sum(-1)
     log_evidence = -0.5 * (quad - bc + logdet + terms.n_obs[:, None] * math.log(2 * math.pi))
     return ExactPosterior(c, log_evidence, L)
@@ -221,7 +224,7 @@ def exact_posteriors(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor,
     Returns:
         :class:`ExactPosterior`.
     """
-    return component_posteriors(st, image_terms(pt, st, y, w, theta, scale, offset, sigma, pitch, roll), comps, sigma)
+    return component_posteriors(st, image_terms(pt, st, y, w, theta, scale, offset, pitch, roll), comps, sigma)
 
 
 def exact_point_variance(st: SubspaceTensors, chol: torch.Tensor) -> torch.Tensor:

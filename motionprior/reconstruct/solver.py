@@ -54,8 +54,8 @@ def _posteriors(pt, st, comps, y, w, theta, scale, offset, cfg, chunk):
     computed for :data:`_TERMS_BATCH` elements at a time, the component solves per ``chunk``
     (small chunks keep the ``(chunk, C, d, d)`` precisions in cache: the solve is memory-bound)."""
     for outer in chunks(y.shape[0], _TERMS_BATCH):
-        terms = image_terms(pt, st, y[outer], w[outer], theta[outer], scale[outer], offset[outer], cfg.sigma,
-                            cfg.pitch, cfg.roll)
+        terms = image_terms(pt, st, y[outer], w[outer], theta[outer], scale[outer], offset[outer], cfg.pitch,
+                            cfg.roll)
         for inner in chunks(outer.stop - outer.start, chunk):
             c = slice(outer.start + inner.start, outer.start + inner.stop)
             yield c, component_posteriors(st, terms[inner], comps[c], cfg.sigma)
