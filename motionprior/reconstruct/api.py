@@ -18,7 +18,7 @@ from .outliers import temporal_outliers
 from .posterior import derived, prior_tensors
 from .proportions import MIN_FRAMES, bone_factors, prior_bone_lengths, rescale_bones
 from .result import Reconstruction
-from .solver import solve_snippets
+from .solver import resolve_snippets, solve_snippets
 from .stitch import align_depths, blend, camera_points, choose_hypotheses, transition_costs
 
 
@@ -136,7 +136,8 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     # image, its snippet is resized by s_n / s_ref
     s_n = hyp.scale[ar, path]
     s_ref = s_n.median()
-    chosen = camera_points(snip[ar, path], hyp.theta[ar, path], s_n, hyp.offset[ar, path], cfg.pitch, cfg.roll,
+    kept = resolve_snippets(pt, st, hyp, path, y, cfg).reshape(N, L, NUM_JOINTS, 3)
+    chosen = camera_points(kept, hyp.theta[ar, path], s_n, hyp.offset[ar, path], cfg.pitch, cfg.roll,
                            at_scale=s_ref)
     z = align_depths(chosen, starts, cfg.align_depth)
     chosen = chosen.clone()

@@ -52,6 +52,9 @@ class ReconstructConfig:
             0.3 / 0.7 / 2.4 %), about 1.1x faster on clean 2D; 60 directions with 3 components
             cost 0.9 mm on a, 45 with 2 up to 1.5 mm.
         exact_components: components per hypothesis given the full solve after that screen.
+        exact_hypothesis_gap: nats; with ``exact_screen_dim``, a hypothesis whose best ranking
+            score is more than this behind the best of its window keeps the ranking's solution
+            instead of the full one (0: every hypothesis is solved in full).
         iter_screen_dim: when > 0, the ``exact_iters`` E-steps (they only update the camera and
             the inlier weights) rank the ``top_components`` in this many leading directions and
             solve only the best in full; the final E-step is not affected.
@@ -120,6 +123,7 @@ class ReconstructConfig:
     exact_iters: int = 1
     exact_screen_dim: int = 90
     exact_components: int = 2
+    exact_hypothesis_gap: float = 50.0
     iter_screen_dim: int = 30
     refine_steps: int = 0
     refine_lr: float = 0.01
@@ -175,6 +179,7 @@ class ReconstructConfig:
             (self.exact_iters >= 0, f"exact_iters must be >= 0; got {self.exact_iters!r}"),
             (self.exact_dim >= 1, f"exact_dim must be >= 1; got {self.exact_dim!r}"),
             (self.exact_screen_dim >= 0, f"exact_screen_dim must be >= 0 (0 = off); got {self.exact_screen_dim!r}"),
+            (self.exact_hypothesis_gap >= 0, f"exact_hypothesis_gap must be >= 0 (0 = off); got {self.exact_hypothesis_gap!r}"),
             (self.exact_components >= 1, f"exact_components must be >= 1; got {self.exact_components!r}"),
             (self.iter_screen_dim >= 0, f"iter_screen_dim must be >= 0 (0 = off); got {self.iter_screen_dim!r}"),
             (self.contact_smooth > 0 and self.slide_smooth >= 0,

@@ -10,7 +10,8 @@ import torch
 from ..camera import project
 from .camera_fit import fit_scale_offset, refine_yaw
 from .config import ReconstructConfig
-from .exact import SubspaceTensors, component_posteriors, effective_weights, image_terms, subspace_snippets
+from .exact import (SubspaceTensors, component_posteriors, effective_weights, exact_posteriors, image_terms,
+                    subspace_snippets)
 from .posterior import PriorMoments, PriorTensors, chunks, component_snippets, moment_posteriors
 from .refine import refine_map
 from .robust import body_size, point_log_likelihood
@@ -29,6 +30,9 @@ class Hypotheses:
         inlier: ``(N, H, P)`` inlier probability of every point (0 where missing).
         responsibilities: ``(N, H, K)`` posterior component probabilities over the components
             solved in full (0 for the others).
+        approximate: ``(N, H)`` bool: the snippet is the final E-step's ranking solution, in
+            fewer directions (``exact_hypothesis_gap``); :func:`resolve_snippets` solves the
+            hypotheses a sequence keeps in full.
 
     The posterior covariance is not kept (``(d, d)`` per hypothesis is most of the memory
     traffic); :func:`~motionprior.reconstruct.exact.chosen_point_variance` recomputes it for
@@ -43,6 +47,7 @@ class Hypotheses:
     objective: torch.Tensor
     inlier: torch.Tensor
     responsibilities: torch.Tensor
+    approximate: torch.Tensor
 
 
 #: Batch elements whose :class:`~motionprior.reconstruct.exact.ImageTerms` are computed at once
@@ -50,7 +55,7 @@ class Hypotheses:
 _TERMS_BATCH = 64
 
 
-def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, keep=None, ranked=None):
+def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, keep=None, ranked=None, group=1):
     """The exact E-step (:func:`~motionprior.reconstruct.exact.exact_posteriors`) in chunks;
     keeps each element's best component.
 
@@ -60,12 +65,19 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
     leading blocks of the same image terms, and only their best ``keep`` (default
     ``cfg.exact_components``) are solved in ``st``; the other elements' are all solved.
 
-    The image terms are computed for :data:`_TERMS_BATCH` elements at a time, the component
-    solves per ``chunk`` (small chunks keep the ``(chunk, C, d, d)`` precisions in cache: the
-    solve is memory-bound).
+    The elements come in groups of ``group`` consecutive ones (the hypotheses of one window).
+    With ``cfg.exact_hypothesis_gap > 0``, a ranked element whose best ranking score is more
+    than that many nats behind its group's best keeps its ranking solve: its snippet is the
+    best component's in the screen's directions, and its scores are the ranking's, shifted by
+    the difference the full solve made to the group's best element (so they stay comparable).
 
-    Returns ``(comps (B, C), log_post (B, C), snippet (B, P, 3))``; ``log_post`` is ``-inf``
-    for the components ranked out.
+    The image terms are computed for about :data:`_TERMS_BATCH` elements at a time (whole
+    groups), the component solves per ``chunk`` (small chunks keep the ``(chunk, C, d, d)``
+    precisions in cache: the solve is memory-bound).
+
+    Returns ``(comps (B, C), log_post (B, C), snippet (B, P, 3), approximate (B,))``;
+    ``log_post`` is ``-inf`` for the components ranked out, ``approximate`` marks the elements
+    that kept their ranking solve.
     """
     B, C = comps.shape
     keep = cfg.exact_components if keep is None else keep
@@ -75,12 +87,14 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
         ranked = torch.ones(B, dtype=torch.bool)
     lp = torch.full((B, C), -math.inf, dtype=pt.means.dtype)
     snip = torch.empty(B, *pt.means.shape[1:], dtype=pt.means.dtype)
-    for outer in chunks(B, _TERMS_BATCH):
+    approx = torch.zeros(B, dtype=torch.bool)
+    for outer in chunks(B, max(1, _TERMS_BATCH // group) * group):
         terms = image_terms(pt, st, y[outer], w[outer], theta[outer], scale[outer], offset[outer], cfg.pitch,
                             cfg.roll)
         cand = comps[outer]
         n = cand.shape[0]
         groups = []  # (rows of this batch, their terms, positions in their component lists to solve)
+        behind = None
         for on in (True, False):
             rows = (ranked[outer] == on).nonzero().flatten()
             if len(rows) == 0:
@@ -88,10 +102,24 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
             sub = terms if len(rows) == n else terms[rows]  # indexing copies the (n, d, d) terms
             if on:
                 few = sub.leading(screen.E.shape[-1])
-                lp_few = torch.cat([pt.log_weights[cand[rows[i]]] + component_posteriors(
-                    screen, few[i], cand[rows[i]], cfg.sigma).log_evidence
-                    for i in chunks(len(rows), 4 * chunk)])
-                groups.append((rows, sub, lp_few.topk(keep, dim=1).indices))
+                posts = [component_posteriors(screen, few[i], cand[rows[i]], cfg.sigma) for i in chunks(len(rows), 4 * chunk)]
+                lp_few = torch.cat([p.log_evidence for p in posts]) + pt.log_weights[cand[rows]]
+                pos = lp_few.topk(keep, dim=1).indices
+                top = lp_few.max(1).values
+                behind = _behind_group_best(top, outer.start + rows, group, cfg.exact_hypothesis_gap)
+                if behind is not None and bool(behind.any()):
+                    coeff = torch.cat([p.coeff for p in posts])
+                    best = lp_few.argmax(1)
+                    a, f = behind.nonzero().flatten(), (~behind).nonzero().flatten()
+                    r = outer.start + rows[a]
+                    approx[r] = True
+                    lp[r[:, None], pos[a]] = lp_few[a[:, None], pos[a]]
+                    snip[r] = subspace_snippets(pt, screen, cand[rows[a], best[a]], coeff[a, best[a]])
+                    behind = (r, top[f])
+                    rows, sub, pos = rows[f], sub[f], pos[f]
+                else:
+                    behind = None
+                groups.append((rows, sub, pos))
             else:
                 groups.append((rows, sub, torch.arange(C).expand(len(rows), C)))
         for rows, sub, pos in groups:
@@ -104,7 +132,35 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
                 ar = torch.arange(len(best))
                 lp[r[:, None], pos[inner]] = log_post
                 snip[r] = subspace_snippets(pt, st, j[ar, best], post.coeff[ar, best])
-    return comps, lp, snip
+        if behind is not None:
+            _shift_to_full(lp, *behind, ranked_full=outer.start + groups[0][0], group=group)
+    return comps, lp, snip, approx
+
+
+def _behind_group_best(score, rows, group, gap):
+    """``(n,)`` bool: elements ``rows`` whose ``score`` is more than ``gap`` below the best of
+    their group (``None`` when ``gap <= 0`` or ``group == 1``)."""
+    if gap <= 0 or group <= 1:
+        return None
+    g = torch.div(rows, group, rounding_mode="floor")
+    _, inv = torch.unique(g, return_inverse=True)
+    top = torch.full((int(inv.max()) + 1,), -math.inf, dtype=score.dtype).scatter_reduce(0, inv, score, "amax")
+    return score < top[inv] - gap
+
+
+def _shift_to_full(lp, approx_rows, full_score, ranked_full, group):
+    """Shift the ranking scores ``lp[approx_rows]`` by what the full solve changed at their
+    group's best element (``ranked_full``: the group's fully solved ranked elements, with
+    ranking scores ``full_score``)."""
+    g_full = torch.div(ranked_full, group, rounding_mode="floor")
+    shift = lp[ranked_full].max(1).values - full_score                        # full minus ranking
+    best_of = {}
+    for i, (g, sc) in enumerate(zip(g_full.tolist(), full_score.tolist())):
+        if g not in best_of or sc > best_of[g][0]:
+            best_of[g] = (sc, i)
+    g_app = torch.div(approx_rows, group, rounding_mode="floor").tolist()
+    delta = shift[[best_of[g][1] for g in g_app]]
+    lp[approx_rows] += delta[:, None]
 
 
 def _moments(pt, mom, comps, y, mask, theta, scale, offset, cfg, chunk, rank=None):
@@ -221,7 +277,8 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
                                                   cfg.refine_steps)
         _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)
         resp = prior.responsibilities(x.reshape(N * H, -1).to(prior.means.dtype)).to(dt)
-        return _keep(N, H, cfg, theta, scale, offset, resp.argmax(1), x, obj, inlier, resp)
+        return _keep(N, H, cfg, theta, scale, offset, resp.argmax(1), x, obj, inlier, resp,
+                     torch.zeros(N * H, dtype=torch.bool))
     mom = PriorMoments.from_tensors(pt) if mom is None else mom
     final_cfg = cfg
     log_post = None
@@ -260,7 +317,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     if iter_screen is None:
         iter_screen, iter_keep = screen, None
     for _ in range(cfg.exact_iters):
-        _, _, x = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=iter_screen,
+        _, _, x, _ = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=iter_screen,
                          keep=iter_keep)
         theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
@@ -268,8 +325,8 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
             w = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)[1]
     # with missing points the leading directions rank the components less reliably: those
     # windows have all their components solved in full
-    comps, log_post, x = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=screen,
-                                ranked=mb.all(1))
+    comps, log_post, x, approx = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=screen,
+                                ranked=mb.all(1), group=H)
     best = log_post.argmax(1)
     comp = comps[ar, best]
     resid = yb - project(x, theta, scale, offset, cfg.pitch, cfg.roll)
@@ -281,13 +338,33 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         x, theta, scale, offset, obj = refine_map(prior, x, theta, scale, offset, yb, mb, out_std, cfg,
                                                   cfg.refine_steps)
         _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)
-    return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, full_resp)
+        approx = torch.zeros_like(approx)  # refined in all directions
+    return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, full_resp, approx)
 
 
-def _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp) -> Hypotheses:
+def _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp, approx) -> Hypotheses:
     """The best distinct hypotheses of every snippet."""
     shape = lambda t: t.reshape(N, H, *t.shape[1:])
     keep = _distinct_best(shape(theta), shape(obj), min(cfg.keep_hypotheses, H))
     pick = lambda t: shape(t)[torch.arange(N)[:, None], keep]
     return Hypotheses(pick(theta), pick(scale), pick(offset), pick(comp), pick(x), pick(obj),
-                      pick(inlier), pick(resp))
+                      pick(inlier), pick(resp), pick(approx))
+
+
+def resolve_snippets(pt, st, hyp: Hypotheses, idx: torch.Tensor, y: torch.Tensor, cfg: ReconstructConfig) -> torch.Tensor:
+    """The snippets ``(N, P, 3)`` of hypotheses ``idx (N,)`` (one per snippet), those marked
+    ``approximate`` solved again in full with their component, camera and inlier weights.
+
+    Args:
+        y: ``(N, P, 2)`` pixels (missing points carry weight 0 in ``hyp.inlier``).
+    """
+    ar = torch.arange(len(idx))
+    snip = hyp.snippet[ar, idx].clone()
+    redo = hyp.approximate[ar, idx].nonzero().flatten()
+    if len(redo):
+        h = idx[redo]
+        comp = hyp.component[redo, h][:, None]
+        post = exact_posteriors(pt, st, comp, y[redo], hyp.inlier[redo, h], hyp.theta[redo, h], hyp.scale[redo, h],
+                                hyp.offset[redo, h], cfg.sigma, cfg.pitch, cfg.roll)
+        snip[redo] = subspace_snippets(pt, st, comp[:, 0], post.coeff[:, 0]).to(snip.dtype)
+    return snip

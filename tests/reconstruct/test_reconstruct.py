@@ -159,9 +159,10 @@ def test_the_fast_preset_solves_fewer_hypotheses_and_components_and_still_lifts(
     default_cfg = ReconstructConfig(ground_contact=False)
     default = reconstruct(y, prior, config=default_cfg)
     full, screen = default_cfg.exact_dim, default_cfg.exact_screen_dim
-    # the default ranks all 8 in the screen's directions, then solves the best 2 in full
-    assert {c for d, c, _ in calls if d == screen} == {8} and rows(screen, 8) == rows(full, 2) > 0
-    windows = rows(full, 2) // 5
+    # the default ranks all 8 in the screen's directions, then solves the best 2 in full (not
+    # for the hypotheses far behind their window's best)
+    assert {c for d, c, _ in calls if d == screen} == {8} and rows(screen, 8) > rows(full, 2) > 0
+    windows = rows(screen, 8) // 5
     calls.clear()
     fast = reconstruct(y, prior, config=ReconstructConfig.fast(ground_contact=False))
     assert not any(d == screen for d, _, _ in calls)  # its 3 components are all solved in full
@@ -191,7 +192,7 @@ def test_windows_with_missing_points_solve_every_component_in_full(synth, walk, 
     reconstruct(y, prior, config=cfg)
     rows = lambda dim, width: sum(r for d, c, r in calls if (d, c) == (dim, width))
     assert rows(cfg.exact_dim, 8) == 3 * cfg.keep_hypotheses
-    assert rows(cfg.exact_screen_dim, 8) == rows(cfg.exact_dim, 2) > 0
+    assert rows(cfg.exact_screen_dim, 8) >= rows(cfg.exact_dim, 2) > 0
 
 
 def test_a_wider_contact_hysteresis_only_extends_the_contact_runs(synth, walk):
@@ -527,7 +528,8 @@ def test_exact_screen_solves_the_screens_best_components_in_full(synth):
     comps = torch.arange(8).expand(3, 8)
     cfg = ReconstructConfig(exact_components=3)
     ranked = torch.tensor([True, True, False])  # the last one has all 8 solved in full
-    out, log_post, snip = _exact(pt, st, comps, y, w, th, s, v, cfg, 2, screen=small, ranked=ranked)
+    out, log_post, snip, approx = _exact(pt, st, comps, y, w, th, s, v, cfg, 2, screen=small, ranked=ranked)
+    assert not approx.any()  # one hypothesis per window: none is behind
     assert torch.equal(out, comps)
     screen = exact_posteriors(pt, small, comps, y, w, th, s, v, cfg.sigma)
     top = (pt.log_weights[comps] + screen.log_evidence).topk(3, dim=1).indices
@@ -543,6 +545,58 @@ def test_exact_screen_solves_the_screens_best_components_in_full(synth):
     torch.testing.assert_close(snip, subspace_snippets(pt, st, comps[ar, best], full.coeff[ar, best]))
     with pytest.raises(MotionPriorError, match="exact_components"):
         ReconstructConfig(exact_components=0)
+
+
+def test_hypotheses_far_behind_their_window_keep_the_ranking_solve(synth):
+    from motionprior.reconstruct.solver import _exact
+
+    prior, x, _ = synth
+    pt = PriorTensors.from_prior(prior)
+    st = SubspaceTensors.from_tensors(pt, 60)
+    small = st.leading(pt, 12)
+    X = x[[5, 5, 40, 40]].double().reshape(4, 220, 3)
+    true = torch.tensor([1.1, 0.2], dtype=F64)
+    y = project(X, true.repeat_interleave(2), torch.full((4,), 150.0, dtype=F64), torch.full((4, 2), 300.0, dtype=F64))
+    # two windows of two hypotheses: the true yaw, and one off by 1.5 rad (far behind)
+    th = torch.stack([true, true + 1.5], 1).flatten()
+    s, v = torch.full((4,), 150.0, dtype=F64), torch.full((4, 2), 300.0, dtype=F64)
+    w = torch.ones(4, 220, dtype=F64)
+    comps = torch.arange(8).expand(4, 8)
+    run = lambda gap: _exact(pt, st, comps, y, w, th, s, v, ReconstructConfig(exact_hypothesis_gap=gap), 2,
+                             screen=small, group=2)
+    _, lp_all, snip_all, none = run(0.0)
+    _, lp, snip, approx = run(20.0)
+    assert not none.any() and approx.tolist() == [False, True, False, True]
+    rank = pt.log_weights[comps] + exact_posteriors(pt, small, comps, y, w, th, s, v, 2.0).log_evidence
+    assert (rank[[0, 2]].max(1).values - rank[[1, 3]].max(1).values > 20).all()  # the wrong yaws are behind
+    torch.testing.assert_close(lp[[0, 2]], lp_all[[0, 2]])  # the window's best: solved in full as before
+    torch.testing.assert_close(snip[[0, 2]], snip_all[[0, 2]])
+    few = exact_posteriors(pt, small, comps, y, w, th, s, v, 2.0)
+    for b, lead in ((1, 0), (3, 2)):
+        j = int(rank[b].argmax())
+        torch.testing.assert_close(snip[b], subspace_snippets(pt, small, comps[b, j], few.coeff[b, j]))
+        shift = lp_all[lead].max() - rank[lead].max()  # what the full solve changed at the window's best
+        kept = torch.isfinite(lp[b])
+        torch.testing.assert_close(lp[b, kept], rank[b, kept] + shift)
+        assert int(kept.sum()) == ReconstructConfig().exact_components
+    # the hypotheses a sequence keeps are solved again in full
+    from motionprior.reconstruct.solver import resolve_snippets, solve_snippets
+
+    mask = torch.ones(2, 220, dtype=torch.bool)
+    yw = y[[0, 2]]
+    cfg = lambda gap: ReconstructConfig(exact_dim=60, exact_screen_dim=12, exact_hypothesis_gap=gap)
+    hyp_all, hyp = (solve_snippets(prior, pt, yw, mask, cfg(gap), st=st) for gap in (0.0, 5.0))
+    assert not hyp_all.approximate.any() and hyp.approximate.any()
+    n, h = hyp.approximate.nonzero()[0].tolist()
+    j = int((hyp_all.theta[n] - hyp.theta[n, h]).abs().argmin())  # the same camera (the gap does not move it)
+    assert abs(float(hyp_all.theta[n, j] - hyp.theta[n, h])) < 1e-9
+    assert int(hyp.component[n, h]) == int(hyp_all.component[n, j])
+    assert not torch.allclose(hyp.snippet[n, h], hyp_all.snippet[n, j])
+    idx = torch.zeros(2, dtype=torch.long)
+    idx[n] = h
+    torch.testing.assert_close(resolve_snippets(pt, st, hyp, idx, yw, cfg(5.0))[n], hyp_all.snippet[n, j])
+    with pytest.raises(MotionPriorError, match="exact_hypothesis_gap"):
+        ReconstructConfig(exact_hypothesis_gap=-1.0)
 
 
 def _xy_error(res, true_cam):
