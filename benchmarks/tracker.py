@@ -19,7 +19,8 @@ Cases:
 
 Methods: the full tracker (multi-frame templates, support maps, 3D feedback from the prior),
 the tracker with a single-frame template (Ju et al.), without support maps, without 3D
-feedback, and OpenCV's pyramidal Lucas-Kanade tracking of the initial points.
+feedback, without the limb-angle search (beyond the paper), and OpenCV's pyramidal
+Lucas-Kanade tracking of the initial points.
 Without ``--prior`` a prior is fitted on built-in synthetic motions for the synthetic cases (the
 cases are held out) and, for JHMDB, on the CMU motion capture in $MOTIONPRIOR_DATA (real motion
 for real video).
@@ -48,6 +49,7 @@ METHODS = {
     "single_frame_template": dict(template_frames=1, anchor_weight=0.0),
     "no_support_maps": dict(support_maps=False),
     "no_3d_feedback": dict(feedback_weight=0.0),
+    "no_limb_search": dict(limb_search_steps=0),
 }
 
 

@@ -54,7 +54,11 @@ class ReconstructConfig:
         exact_components: components per hypothesis given the full solve after that screen.
         exact_hypothesis_gap: nats; with ``exact_screen_dim``, a hypothesis whose best ranking
             score is more than this behind the best of its window keeps the ranking's solution
-            instead of the full one (0: every hypothesis is solved in full).
+            instead of the full one, and is solved in full only if stitching keeps it (0: every
+            hypothesis is solved in full). At 50 (about 60 % of the hypotheses kept back), on
+            15 held-out CMU motions a-e 49.2 / 49.5 / 54.2 / 50.6 / 55.3 -> 48.7 / 49.5 / 54.2 /
+            50.9 / 55.3 mm, on 8 cross-rig ones 63.1 / 69.2 / 67.2 / 65.1 / 77.1 -> 63.4 / 68.3 /
+            67.2 / 63.2 / 77.1 mm; clean 2D about 1.15x faster.
         iter_screen_dim: when > 0, the ``exact_iters`` E-steps (they only update the camera and
             the inlier weights) rank the ``top_components`` in this many leading directions and
             solve only the best in full; the final E-step is not affected.

@@ -46,6 +46,16 @@ class TrackerConfig:
         detection_restart: where at least two confident detections are farther than this share
             of the body height from the fit, the frame is fitted again from the detected pose
             and the fit with the lower objective is kept (0: never).
+        limb_search_steps: before each frame's fit, every limb is tried at angle offsets of
+            ``-steps .. steps`` times ``limb_search_deg`` for its upper and its lower segment
+            (:mod:`~motionprior.tracker.search`; 0: no search).
+        limb_search_deg: degrees between the searched angle offsets.
+        limb_search_legs: search the legs too, not only the arms (on JHMDB the legs' coarse
+            scores beat their start by a little at wrong angles, and both ankles were lost).
+        limb_search_visibility: limbs whose upper or lower segment was less visible than this
+            in the previous frame are not searched (their templates say little).
+        limb_search_margin: a searched pose replaces the start only where its score is lower by
+            this share of the start's image term.
     """
 
     template_size: tuple[int, int] = (10, 20)
@@ -72,6 +82,11 @@ class TrackerConfig:
     detection_robust: float = 3.0
     detection_min_confidence: float = 0.5
     detection_restart: float = 0.1
+    limb_search_steps: int = 2
+    limb_search_deg: float = 25.0
+    limb_search_legs: bool = False
+    limb_search_visibility: float = 0.5
+    limb_search_margin: float = 0.05
 
     def __post_init__(self) -> None:
         ts = tuple(self.template_size)
@@ -97,6 +112,9 @@ class TrackerConfig:
              "detection_weight and detection_robust must be >= 0 and detection_sigma > 0"),
             (0 <= self.detection_min_confidence <= 1, "detection_min_confidence must be in [0, 1]"),
             (self.detection_restart >= 0, "detection_restart must be >= 0"),
+            (self.limb_search_steps >= 0 and self.limb_search_deg > 0, "limb_search_steps must be >= 0 and limb_search_deg > 0"),
+            (0 <= self.limb_search_visibility <= 1, "limb_search_visibility must be in [0, 1]"),
+            (self.limb_search_margin >= 0, "limb_search_margin must be >= 0"),
         ]
         for ok, message in checks:
             if not ok:

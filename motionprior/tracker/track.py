@@ -20,6 +20,7 @@ from .feedback import forecast
 from .fit import FrameFit, Prediction, evaluate_frame, fit_frame, frame_energy, order_scores
 from .init import InitPose, complete_pose, init_from_array, read_init
 from .result import Track
+from .search import search_limbs
 
 #: Parts that touch every body point (for its confidence).
 _JOINT_PARTS = [[q for q in range(len(PART_NAMES)) if j in (PART_START[q], PART_END[q])] or [PART_NAMES.index("torso")]
@@ -151,6 +152,8 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
         if depth is None:
             order = _best_order(pyr, bank, const, start, orders, order, cfg)
             depth = orders[order]
+        lv = min(cfg.levels, len(pyr)) - 1
+        start = search_limbs(start, const, pyr[lv], bank.template(lv), bank.weight(lv), depth, prev.visibility, preds, cfg, lv)
         fit = fit_frame(pyr, bank, const, start, p0, depth, preds, cfg)
         if seen is not None:
             fit = _restart_from_detections(fit, seen, pyr, bank, const, p0, depth, preds, body_px, cfg)
