@@ -94,7 +94,7 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
         cand = comps[outer]
         n = cand.shape[0]
         groups = []  # (rows of this batch, their terms, positions in their component lists to solve)
-        behind = None
+        kept_back = None  # (rows that keep their ranking solve, the fully solved ranked rows, their ranking scores)
         for on in (True, False):
             rows = (ranked[outer] == on).nonzero().flatten()
             if len(rows) == 0:
@@ -107,7 +107,7 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
                 pos = lp_few.topk(keep, dim=1).indices
                 top = lp_few.max(1).values
                 behind = _behind_group_best(top, outer.start + rows, group, cfg.exact_hypothesis_gap)
-                if behind is not None and bool(behind.any()):
+                if bool(behind.any()):
                     coeff = torch.cat([p.coeff for p in posts])
                     best = lp_few.argmax(1)
                     a, f = behind.nonzero().flatten(), (~behind).nonzero().flatten()
@@ -115,10 +115,8 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
                     approx[r] = True
                     lp[r[:, None], pos[a]] = lp_few[a[:, None], pos[a]]
                     snip[r] = subspace_snippets(pt, screen, cand[rows[a], best[a]], coeff[a, best[a]])
-                    behind = (r, top[f])
+                    kept_back = (r, outer.start + rows[f], top[f])
                     rows, sub, pos = rows[f], sub[f], pos[f]
-                else:
-                    behind = None
                 groups.append((rows, sub, pos))
             else:
                 groups.append((rows, sub, torch.arange(C).expand(len(rows), C)))
@@ -132,28 +130,28 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
                 ar = torch.arange(len(best))
                 lp[r[:, None], pos[inner]] = log_post
                 snip[r] = subspace_snippets(pt, st, j[ar, best], post.coeff[ar, best])
-        if behind is not None:
-            _shift_to_full(lp, *behind, ranked_full=outer.start + groups[0][0], group=group)
+        if kept_back is not None:
+            _shift_to_full(lp, *kept_back, group=group)
     return comps, lp, snip, approx
 
 
 def _behind_group_best(score, rows, group, gap):
     """``(n,)`` bool: elements ``rows`` whose ``score`` is more than ``gap`` below the best of
-    their group (``None`` when ``gap <= 0`` or ``group == 1``)."""
+    their group (none when ``gap <= 0`` or ``group == 1``)."""
     if gap <= 0 or group <= 1:
-        return None
+        return torch.zeros_like(score, dtype=torch.bool)
     g = torch.div(rows, group, rounding_mode="floor")
     _, inv = torch.unique(g, return_inverse=True)
     top = torch.full((int(inv.max()) + 1,), -math.inf, dtype=score.dtype).scatter_reduce(0, inv, score, "amax")
     return score < top[inv] - gap
 
 
-def _shift_to_full(lp, approx_rows, full_score, ranked_full, group):
-    """Shift the ranking scores ``lp[approx_rows]`` by what the full solve changed at their
-    group's best element (``ranked_full``: the group's fully solved ranked elements, with
-    ranking scores ``full_score``)."""
-    g_full = torch.div(ranked_full, group, rounding_mode="floor")
-    shift = lp[ranked_full].max(1).values - full_score                        # full minus ranking
+def _shift_to_full(lp, approx_rows, full_rows, full_score, group):
+    """Shift the ranking scores ``lp[approx_rows]`` by what the full solve changed at the best
+    element of their group (among ``full_rows``, the groups' fully solved ranked elements, whose
+    ranking scores are ``full_score``)."""
+    g_full = torch.div(full_rows, group, rounding_mode="floor")
+    shift = lp[full_rows].max(1).values - full_score                          # full minus ranking
     best_of = {}
     for i, (g, sc) in enumerate(zip(g_full.tolist(), full_score.tolist())):
         if g not in best_of or sc > best_of[g][0]:
