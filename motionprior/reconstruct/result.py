@@ -28,7 +28,10 @@ class Reconstruction:
         responsibilities: ``(N, K)`` posterior component probabilities, over the components the
             final E-step solved in full (0 for the others: see ``exact_screen_dim``).
         inlier_prob: ``(T, J)`` probability that each 2D point is an inlier (0 where missing).
-        snippet_log_posterior: ``(N,)`` eq. (2) log-posterior of each chosen snippet, nats.
+        snippet_log_posterior: ``(N,)`` eq. (2) log-posterior of each chosen snippet, nats
+            (for a chosen hypothesis that the final E-step kept back, ``exact_hypothesis_gap``,
+            the ranking's score shifted to the full solve's; 0-1 of 59 windows on the benchmark
+            walk).
         log_posterior: their sum, nats.
         contacts: ``(T, 2)`` detected (left, right) foot contacts, or ``None``.
         fps: frame rate of the prior (the input is assumed to be at it).
