@@ -46,9 +46,9 @@ class TrackerConfig:
         detection_restart: where at least two confident detections are farther than this share
             of the body height from the fit, the frame is fitted again from the detected pose
             and the fit with the lower objective is kept (0: never).
-        limb_search_steps: before each frame's fit, every limb is tried at angle offsets of
-            ``-steps .. steps`` times ``limb_search_deg`` for its upper and its lower segment
-            (:mod:`~motionprior.tracker.search`; 0: no search).
+        limb_search_steps: before each frame's fit, each arm (and with ``limb_search_legs``
+            each leg) is tried at angle offsets of ``-steps .. steps`` times ``limb_search_deg``
+            for its upper and its lower segment (:mod:`~motionprior.tracker.search`; 0: none).
         limb_search_deg: degrees between the searched angle offsets.
         limb_search_legs: search the legs too, not only the arms (on JHMDB the legs' coarse
             scores beat their start by a little at wrong angles, and both ankles were lost).
