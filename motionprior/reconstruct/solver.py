@@ -94,7 +94,7 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
         cand = comps[outer]
         n = cand.shape[0]
         groups = []  # (rows of this batch, their terms, positions in their component lists to solve)
-        kept_back = None  # (rows that keep their ranking solve, the fully solved ranked rows, their ranking scores)
+        kept_back = None  # (rows that keep their ranking solve, their group's best row, its ranking score)
         for on in (True, False):
             rows = (ranked[outer] == on).nonzero().flatten()
             if len(rows) == 0:
@@ -105,17 +105,18 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
                 posts = [component_posteriors(screen, few[i], cand[rows[i]], cfg.sigma) for i in chunks(len(rows), 4 * chunk)]
                 lp_few = torch.cat([p.log_evidence for p in posts]) + pt.log_weights[cand[rows]]
                 pos = lp_few.topk(keep, dim=1).indices
-                top = lp_few.max(1).values
-                behind = _behind_group_best(top, outer.start + rows, group, cfg.exact_hypothesis_gap)
+                top, best = lp_few.max(1)
+                lead = _group_best(top, outer.start + rows, group)
+                gap = cfg.exact_hypothesis_gap
+                behind = top < top[lead] - gap if gap > 0 and group > 1 else torch.zeros_like(top, dtype=torch.bool)
                 if bool(behind.any()):
                     coeff = torch.cat([p.coeff for p in posts])
-                    best = lp_few.argmax(1)
                     a, f = behind.nonzero().flatten(), (~behind).nonzero().flatten()
                     r = outer.start + rows[a]
                     approx[r] = True
                     lp[r[:, None], pos[a]] = lp_few[a[:, None], pos[a]]
                     snip[r] = subspace_snippets(pt, screen, cand[rows[a], best[a]], coeff[a, best[a]])
-                    kept_back = (r, outer.start + rows[f], top[f])
+                    kept_back = (r, outer.start + rows[lead[a]], top[lead[a]])
                     rows, sub, pos = rows[f], sub[f], pos[f]
                 groups.append((rows, sub, pos))
             else:
@@ -130,35 +131,21 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
                 ar = torch.arange(len(best))
                 lp[r[:, None], pos[inner]] = log_post
                 snip[r] = subspace_snippets(pt, st, j[ar, best], post.coeff[ar, best])
-        if kept_back is not None:
-            _shift_to_full(lp, *kept_back, group=group)
+        if kept_back is not None:  # to the full solve's scale: what it changed at the group's best
+            r, ref, ref_score = kept_back
+            lp[r] += (lp[ref].max(1).values - ref_score)[:, None]
     return comps, lp, snip, approx
 
 
-def _behind_group_best(score, rows, group, gap):
-    """``(n,)`` bool: elements ``rows`` whose ``score`` is more than ``gap`` below the best of
-    their group (none when ``gap <= 0`` or ``group == 1``)."""
-    if gap <= 0 or group <= 1:
-        return torch.zeros_like(score, dtype=torch.bool)
-    g = torch.div(rows, group, rounding_mode="floor")
-    _, inv = torch.unique(g, return_inverse=True)
+def _group_best(score, rows, group):
+    """``(n,)`` for elements ``rows`` with ``score``: the position of the best-scoring element
+    of each one's group (``rows // group``; the first of ties)."""
+    _, inv = torch.unique(torch.div(rows, group, rounding_mode="floor"), return_inverse=True)
     top = torch.full((int(inv.max()) + 1,), -math.inf, dtype=score.dtype).scatter_reduce(0, inv, score, "amax")
-    return score < top[inv] - gap
-
-
-def _shift_to_full(lp, approx_rows, full_rows, full_score, group):
-    """Shift the ranking scores ``lp[approx_rows]`` by what the full solve changed at the best
-    element of their group (among ``full_rows``, the groups' fully solved ranked elements, whose
-    ranking scores are ``full_score``)."""
-    g_full = torch.div(full_rows, group, rounding_mode="floor")
-    shift = lp[full_rows].max(1).values - full_score                          # full minus ranking
-    best_of = {}
-    for i, (g, sc) in enumerate(zip(g_full.tolist(), full_score.tolist())):
-        if g not in best_of or sc > best_of[g][0]:
-            best_of[g] = (sc, i)
-    g_app = torch.div(approx_rows, group, rounding_mode="floor").tolist()
-    delta = shift[[best_of[g][1] for g in g_app]]
-    lp[approx_rows] += delta[:, None]
+    at_top = score == top[inv]
+    pos = torch.arange(len(score))
+    first = torch.full_like(top, len(score), dtype=torch.long).scatter_reduce(0, inv[at_top], pos[at_top], "amin")
+    return first[inv]
 
 
 def _moments(pt, mom, comps, y, mask, theta, scale, offset, cfg, chunk, rank=None):

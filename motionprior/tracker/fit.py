@@ -113,8 +113,7 @@ def image_energy(params, const: BodyConstants, image, template, known, depth, cf
         vis = visibility(params, const, image.shape[-2:], depth, cfg, level)
     w = known * vis
     rho = _robust_residual(app, template, cfg)
-    det = (A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]).abs().detach()  # image px per template px
-    area = det * size[0] * size[1]
+    area = patch_area(A, size).detach()
     e = (area * (w * rho).mean((1, 2))).sum()
     if not with_details:
         return e
@@ -122,21 +121,33 @@ def image_energy(params, const: BodyConstants, image, template, known, depth, cf
     return e, app, vis, (w * rho).sum((1, 2)) / seen, vis.mean((1, 2))
 
 
-def prior_energy(params, const: BodyConstants, init_params, predictions: list[Prediction], cfg: TrackerConfig,
-                 points: torch.Tensor | None = None):
-    """Prediction, segment-length and shape terms."""
-    pts = body_points(params, const) if points is None else points
-    e = params.new_zeros(())
+def patch_area(affines: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+    """``(...)`` image area of patches with template-to-image maps ``affines (..., 2, 3)``, px^2."""
+    A = affines
+    return (A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]).abs() * size[0] * size[1]
+
+
+def prediction_energy(points: torch.Tensor, predictions: list[Prediction]) -> torch.Tensor:
+    """The prediction terms of :func:`prior_energy` for body points ``(..., J, 2)``: ``(...)``."""
+    e = points.new_zeros(points.shape[:-2])
     for pred in predictions:
         ok = torch.isfinite(pred.points).all(-1)
         if pred.weight <= 0 or not ok.any():
             continue
-        d = pts[ok] - pred.points[ok]
+        d = points[..., ok, :] - pred.points[ok]
         q = (d * d).sum(-1) / (2 * pred.sigma[ok] ** 2)
         if pred.robust is not None:
             c2 = pred.robust ** 2
             q = c2 * torch.log1p(q / c2)
-        e = e + pred.weight * q.sum()
+        e = e + pred.weight * q.sum(-1)
+    return e
+
+
+def prior_energy(params, const: BodyConstants, init_params, predictions: list[Prediction], cfg: TrackerConfig,
+                 points: torch.Tensor | None = None):
+    """Prediction, segment-length and shape terms."""
+    pts = body_points(params, const) if points is None else points
+    e = prediction_energy(pts, predictions)
     L = const.lengths
     is_len = L > 0
     ln = params[is_len]

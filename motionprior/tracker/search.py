@@ -22,10 +22,10 @@ import torch
 
 from ..body_parts import PART_NAMES
 from .appearance import inside_image, level_affines, sample_parts, template_grid
-from .body import LIMB_SEGMENTS, BodyConstants, body_points, part_affines
+from .body import ANGLES, LIMB_SEGMENTS, BodyConstants, body_points, part_affines
 from .config import TrackerConfig
-from .fit import Prediction, _robust_residual
-from .support import coverage
+from .fit import Prediction, _robust_residual, patch_area, prediction_energy
+from .support import coverage, uncovered
 
 #: For every limb, the indices of its three parts (upper, lower, end) in ``PART_NAMES`` order.
 LIMB_PARTS = tuple(tuple(PART_NAMES.index(LIMB_SEGMENTS[3 * k + i][0]) for i in range(3)) for k in range(4))
@@ -44,28 +44,11 @@ def limb_candidates(params: torch.Tensor, limb: int, offsets: torch.Tensor) -> t
     """``(N, 34)`` copies of ``params (34,)`` with limb ``limb``'s segment angles offset: the
     upper segment by ``offsets[:, 0]``, the lower one and its end by ``offsets[:, 1]``."""
     cand = params.expand(offsets.shape[0], -1).clone()
-    base = 10 + 6 * limb
-    cand[:, base] += offsets[:, 0]
-    cand[:, base + 2] += offsets[:, 1]
-    cand[:, base + 4] += offsets[:, 1]
+    upper, lower, end = ANGLES[2 + 3 * limb: 5 + 3 * limb]  # after the torso's and the head's
+    cand[:, upper] += offsets[:, 0]
+    cand[:, lower] += offsets[:, 1]
+    cand[:, end] += offsets[:, 1]
     return cand
-
-
-def _prediction_energy(points: torch.Tensor, predictions: list[Prediction]) -> torch.Tensor:
-    """``(N,)`` the prediction terms of :func:`~motionprior.tracker.fit.prior_energy` for
-    candidate points ``(N, J, 2)``."""
-    e = points.new_zeros(points.shape[0])
-    for pred in predictions:
-        ok = torch.isfinite(pred.points).all(-1)
-        if pred.weight <= 0 or not ok.any():
-            continue
-        d = points[:, ok] - pred.points[ok]
-        q = (d * d).sum(-1) / (2 * pred.sigma[ok] ** 2)
-        if pred.robust is not None:
-            c2 = pred.robust ** 2
-            q = c2 * torch.log1p(q / c2)
-        e = e + pred.weight * q.sum(-1)
-    return e
 
 
 def chain_energy(cand: torch.Tensor, parts: tuple[int, ...], const: BodyConstants, image: torch.Tensor,
@@ -93,11 +76,10 @@ def chain_energy(cand: torch.Tensor, parts: tuple[int, ...], const: BodyConstant
     if cover.shape[0] > 0:  # visible where no nearer part of the rest of the body covers
         xy = torch.einsum("nqij,hwj->nqhwi", A, template_grid(size, A.dtype))
         cov = coverage(cover, size, xy, cfg.edge) * nearer[:, None, :, None, None]   # (Qc, N, k, h, w)
-        vis = vis * torch.log1p(-cov.clamp(max=1 - 1e-6)).sum(0).exp()
+        vis = vis * uncovered(cov)
     kn = known[list(parts)]
     w = kn * vis
-    det = (A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]).abs()  # (N, k) image px per template px
-    area = det * size[0] * size[1]
+    area = patch_area(A, size)                                              # (N, k)
     # the mean residual of the visible pixels, as if all were seen: hiding is no way to a lower score
     mean_rho = (w * rho).sum((-2, -1)) / w.sum((-2, -1)).clamp_min(1e-6)
     return (area * kn.mean((-2, -1)) * mean_rho).sum(1), inside.mean((1, 2, 3))
@@ -132,7 +114,7 @@ def search_limbs(params: torch.Tensor, const: BodyConstants, image: torch.Tensor
             nearer = (depth[others][:, None] < depth[list(parts)][None, :]).to(params.dtype)
             cand = limb_candidates(out, limb, offsets)
             e_img, inside = chain_energy(cand, parts, const, image, template, known, A_start[others], nearer, cfg, level)
-            e = e_img + _prediction_energy(body_points(cand, const), predictions)
+            e = e_img + prediction_energy(body_points(cand, const), predictions)
             e = torch.where(inside >= 0.9 * inside[0], e, torch.full_like(e, math.inf))  # no escaping the image
             best = int(e.argmin())
             if best != 0 and float(e[best]) < float(e[0]) - cfg.limb_search_margin * abs(float(e_img[0])):

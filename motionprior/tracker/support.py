@@ -56,8 +56,12 @@ def occlusion(cov: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
     """``(Q, h, w)`` visibility from :func:`part_coverage` and a depth order ``(Q,)``
     (smaller is nearer): the probability that no nearer part covers the pixel."""
     nearer = (depth[:, None] < depth[None, :]).to(cov.dtype)               # [q, p]: q in front of p
-    log_free = torch.log1p(-(cov * nearer[..., None, None]).clamp(max=1 - 1e-6))
-    return log_free.sum(0).exp()
+    return uncovered(cov * nearer[..., None, None])
+
+
+def uncovered(cov: torch.Tensor) -> torch.Tensor:
+    """``(...)``: the probability that none of the covers ``cov (Q_cover, ...)`` covers a point."""
+    return torch.log1p(-cov.clamp(max=1 - 1e-6)).sum(0).exp()
 
 
 def support_maps(affines: torch.Tensor, size: tuple[int, int], depth: torch.Tensor,
