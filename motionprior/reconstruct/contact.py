@@ -400,46 +400,39 @@ def _solve_banded_spd(diag: list[float], off1: list[float], off2: list[float],
         ``(T, K)`` float64.
     """
     T = len(diag)
-    # L has diagonal l0, first sub-diagonal l1, second sub-diagonal l2 (A = L L^T).
+    # L has diagonal l0, first sub-diagonal l1, second sub-diagonal l2 (A = L L^T); plain floats
+    # with the previous rows' entries carried in locals: the loops are sequential in t
     l0, l1, l2 = [0.0] * T, [0.0] * T, [0.0] * T
+    p1 = p2 = q2 = 0.0  # l1[i - 1], l2[i - 1], l2[i - 2]
     for i in range(T):
-        a = diag[i]
-        if i >= 1:
-            a -= l1[i - 1] ** 2
-        if i >= 2:
-            a -= l2[i - 2] ** 2
+        a = diag[i] - p1 * p1 - q2 * q2
         if a <= 0.0:
             raise MotionPriorError("slip solve: the system is not positive definite (raise smooth?)")
-        l0[i] = math.sqrt(a)
-        if i + 1 < T:
-            b = off1[i]
-            if i >= 1:
-                b -= l1[i - 1] * l2[i - 1]
-            l1[i] = b / l0[i]
-        if i + 2 < T:
-            l2[i] = off2[i] / l0[i]
-    b = rhs.tolist()
-    K = rhs.shape[1]
-    y = [[0.0] * K for _ in range(T)]
-    for i in range(T):
-        row = b[i]
-        for k in range(K):
-            s = row[k]
-            if i >= 1:
-                s -= l1[i - 1] * y[i - 1][k]
-            if i >= 2:
-                s -= l2[i - 2] * y[i - 2][k]
-            y[i][k] = s / l0[i]
-    x = [[0.0] * K for _ in range(T)]
-    for i in range(T - 1, -1, -1):
-        for k in range(K):
-            s = y[i][k]
-            if i + 1 < T:
-                s -= l1[i] * x[i + 1][k]
-            if i + 2 < T:
-                s -= l2[i] * x[i + 2][k]
-            x[i][k] = s / l0[i]
-    return torch.tensor(x, dtype=torch.float64).reshape(T, K)
+        r = math.sqrt(a)
+        l0[i] = r
+        b1 = (off1[i] - p1 * p2) / r if i + 1 < T else 0.0
+        b2 = off2[i] / r if i + 2 < T else 0.0
+        l1[i], l2[i] = b1, b2
+        q2, p1, p2 = p2, b1, b2
+    out = []
+    for b in rhs.T.tolist():
+        y = [0.0] * T
+        y1 = y2 = 0.0  # y[i - 1], y[i - 2]
+        for i in range(T):
+            v = b[i]
+            if i:
+                v -= l1[i - 1] * y1
+            if i > 1:
+                v -= l2[i - 2] * y2
+            v /= l0[i]
+            y[i], y2, y1 = v, y1, v
+        x = [0.0] * T
+        x1 = x2 = 0.0  # x[i + 1], x[i + 2]
+        for i in range(T - 1, -1, -1):
+            v = (y[i] - l1[i] * x1 - l2[i] * x2) / l0[i]
+            x[i], x2, x1 = v, x1, v
+        out.append(x)
+    return torch.tensor(out, dtype=torch.float64).reshape(-1, T).T.contiguous()
 
 
 def smooth_offsets(velocity: torch.Tensor, weight: torch.Tensor, fps: float, smooth: float,

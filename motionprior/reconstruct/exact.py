@@ -31,6 +31,10 @@ from .posterior import PriorTensors, chunks, flagged_groups, gaussian_solve
 WEIGHT_TOL = 1e-3
 
 
+#: Largest :meth:`SubspaceTensors.point_gram` kept (entries; 2^22 float64 = 32 MiB).
+_GRAM_ENTRIES = 1 << 22
+
+
 def effective_weights(w: torch.Tensor) -> torch.Tensor:
     """Inlier weights ``(..., P)`` as the exact E-step uses them: within :data:`WEIGHT_TOL` of 1
     they are 1, and none is below 0."""
@@ -58,7 +62,7 @@ class SubspaceTensors:
     Emu: torch.Tensor
     mumu: torch.Tensor
     g: torch.Tensor
-    _leading: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
     def from_tensors(cls, pt: PriorTensors, dim: int = 150) -> "SubspaceTensors":
@@ -67,6 +71,18 @@ class SubspaceTensors:
         evals, evecs = torch.linalg.eigh(G)
         d = max(1, min(int(dim), 3 * P))
         return cls._in_directions(pt, evecs[:, -d:].flip(1), evals[-d:].flip(0))
+
+    def point_gram(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """``(rows, cols)`` of the upper triangle of a ``(d, d)`` matrix and ``(P, n)`` every
+        point's ``sum_k E_pk E_pk^T`` on it (off-diagonal entries doubled), so that
+        ``tr(E_p S E_p^T)`` of a symmetric ``S`` is one product with its packed triangle.
+        Computed once, kept with these tensors."""
+        if "gram" not in self._cache:
+            d = self.E.shape[-1]
+            i, j = torch.triu_indices(d, d)
+            G = torch.einsum("pki,pkj->pij", self.E, self.E)[:, i, j]
+            self._cache["gram"] = (i, j, G * torch.where(i == j, 1.0, 2.0).to(G.dtype))
+        return self._cache["gram"]
 
     def leading(self, pt: PriorTensors, dim: int) -> "SubspaceTensors":
         """The same prior in the first ``dim`` of these directions: its image terms are the
@@ -84,10 +100,10 @@ class SubspaceTensors:
             (torch.Size([2, 10, 10]), True)
         """
         d = max(1, min(int(dim), self.E.shape[-1]))
-        if d not in self._leading:
-            self._leading[d] = SubspaceTensors._in_directions(pt, self.E.reshape(-1, self.E.shape[-1])[:, :d],
+        if d not in self._cache:
+            self._cache[d] = SubspaceTensors._in_directions(pt, self.E.reshape(-1, self.E.shape[-1])[:, :d],
                                                               self.g[:d])
-        return self._leading[d]
+        return self._cache[d]
 
     @classmethod
     def _in_directions(cls, pt: PriorTensors, E: torch.Tensor, g: torch.Tensor) -> "SubspaceTensors":
@@ -166,15 +182,16 @@ class ImageTerms:
 def _subtract_low_weight(img, Emu, mumu, Pu, E, means, w, low) -> None:
     """Subtract ``(1 - w)`` times the low-weight points' terms from ``img (B, d, d)``,
     ``Emu (B, K, d)`` and ``mumu (B, K)`` in place."""
-    K = means.shape[0]
     for r, o, valid in flagged_groups(low):
         n, q = o.shape
-        dw = ((1 - w[r].gather(1, o)) * valid.to(w.dtype))[..., None].expand(n, q, 2).reshape(n, 2 * q)
-        PE = (Pu[r][:, None] @ E[o]).reshape(n, 2 * q, -1)                                   # (n, 2q, d)
-        Pmu = (means[:, o] @ Pu[r].transpose(1, 2)).permute(1, 0, 2, 3).reshape(n, K, 2 * q)  # (n, K, 2q)
-        img[r] -= (PE * dw[..., None]).transpose(1, 2) @ PE
-        Emu[r] -= (Pmu * dw[:, None]) @ PE
-        mumu[r] -= (Pmu * Pmu * dw[:, None]).sum(-1)
+        # the 2q projected coordinates in (image axis, point) order throughout
+        dw = ((1 - w[r].gather(1, o)) * valid.to(w.dtype)).repeat(1, 2)                    # (n, 2q)
+        PE = torch.bmm(Pu[r], E[o].transpose(1, 2).reshape(n, 3, -1)).view(n, 2 * q, -1)   # (n, 2q, d)
+        Pmu = torch.einsum("knqj,nij->nkiq", means[:, o], Pu[r]).reshape(n, -1, 2 * q)    # (n, K, 2q)
+        PEw = PE * dw[..., None]
+        img.index_add_(0, r, torch.bmm(PEw.transpose(1, 2), PE), alpha=-1)
+        Emu.index_add_(0, r, Pmu @ PEw, alpha=-1)
+        mumu.index_add_(0, r, (Pmu * Pmu * dw[:, None]).sum(-1), alpha=-1)
 
 
 def image_terms(pt: PriorTensors, st: SubspaceTensors, y: torch.Tensor, w: torch.Tensor, theta: torch.Tensor,
@@ -266,6 +283,9 @@ def exact_point_variance(st: SubspaceTensors, chol: torch.Tensor) -> torch.Tenso
         chol: ``(B, d, d)`` Cholesky factors of the posterior precision (of the chosen component).
     """
     P, _, d = st.E.shape
+    if P * d * (d + 1) // 2 <= _GRAM_ENTRIES:  # one product with the covariances' triangles
+        i, j, gram = st.point_gram()
+        return torch.cholesky_inverse(chol)[:, i, j] @ gram.T / 3.0
     Et = st.E.reshape(3 * P, d).T.expand(chol.shape[0], d, 3 * P)
     Z = torch.linalg.solve_triangular(chol, Et, upper=False)                        # L^-1 E^T
     return (Z * Z).sum(1).reshape(-1, P, 3).mean(-1)

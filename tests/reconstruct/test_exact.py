@@ -109,3 +109,16 @@ def test_leading_directions_reuse_the_image_terms(prior_and_snippets):
     fresh = exact_posteriors(pt, direct, comps, y, w, theta, s, v, 2.0)
     torch.testing.assert_close(sliced.log_evidence, fresh.log_evidence)
     torch.testing.assert_close(sliced.coeff, fresh.coeff)
+
+
+def test_point_variance_is_the_mean_diagonal_of_the_points_covariance(prior_and_snippets):
+    prior, _ = prior_and_snippets
+    st = SubspaceTensors.from_tensors(PriorTensors.from_prior(prior), dim=40)  # small: the packed-Gram path
+    g = torch.Generator().manual_seed(1)
+    A = torch.randn(3, 40, 40, generator=g, dtype=F64)
+    precision = A @ A.transpose(1, 2) + 40 * torch.eye(40, dtype=F64)
+    E = st.E.reshape(-1, 40)                                                  # (3P, d)
+    cov = E @ torch.linalg.inv(precision) @ E.T                               # (3, 3P, 3P)
+    expected = torch.diagonal(cov, dim1=1, dim2=2).reshape(3, -1, 3).mean(-1)
+    got = exact_point_variance(st, torch.linalg.cholesky(precision))
+    torch.testing.assert_close(got, expected, rtol=1e-10, atol=1e-14)
