@@ -95,6 +95,11 @@ LENGTHS = [a + 1 for a in ANGLES]
 PART_START = [JOINT_INDEX[PART_JOINTS[p][0]] for p in PART_NAMES]
 PART_END = [JOINT_INDEX[PART_JOINTS[p][1]] for p in PART_NAMES]
 _EXTENSION = [END_EXTENSION.get(p.split("_", 1)[-1], 0.0) for p in PART_NAMES]
+# the same as index tensors: the fit builds the body thousands of times per video, and a list
+# index is converted anew on every use
+_ANGLES_T, _LENGTHS_T = torch.tensor(ANGLES), torch.tensor(LENGTHS)
+_START_T, _END_T = torch.tensor(PART_START), torch.tensor(PART_END)
+_EXTENSION_T = {dt: torch.tensor(_EXTENSION, dtype=dt) for dt in (torch.float32, torch.float64)}
 
 
 def chain_matrix(shoulder_drop, hip_rise, chest_fraction: float, dtype=torch.float32) -> torch.Tensor:
@@ -129,8 +134,8 @@ def body_points(params: torch.Tensor, const: BodyConstants) -> torch.Tensor:
         >>> body_points(params, const).shape
         torch.Size([20, 2])
     """
-    ang = params[..., ANGLES]
-    seg = params[..., LENGTHS, None] * _direction(ang)                                        # (..., 14, 2)
+    ang = params[..., _ANGLES_T]
+    seg = params[..., _LENGTHS_T, None] * _direction(ang)                                        # (..., 14, 2)
     up = seg[..., 0, :] / params[..., 3:4]
     right = torch.stack([-up[..., 1], up[..., 0]], -1)
     lateral = params[..., 6:10, None] * right[..., None, :]                                    # (..., 4, 2)
@@ -147,8 +152,8 @@ def part_segments(params: torch.Tensor, const: BodyConstants, points: torch.Tens
         rectangle of that width centred on the segment from ``start`` to ``end``.
     """
     pts = body_points(params, const) if points is None else points
-    a, b = pts[..., PART_START, :], pts[..., PART_END, :]
-    ext = params.new_tensor(_EXTENSION)
+    a, b = pts[..., _START_T, :], pts[..., _END_T, :]
+    ext = _EXTENSION_T[params.dtype] if params.dtype in _EXTENSION_T and params.device.type == "cpu" else params.new_tensor(_EXTENSION)
     b = b + ext[:, None] * (b - a)
     w = const.widths.to(params).expand(*params.shape[:-1], NUM_PARTS)
     return a, b, w

@@ -13,6 +13,7 @@ so every image pixel counts about once. All parts are fitted together by LBFGS, 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import torch
@@ -41,6 +42,13 @@ class Prediction:
     sigma: torch.Tensor
     weight: float
     robust: float | None = None
+
+    @functools.cached_property
+    def terms(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """``(index (n,), points (n, 2), 2 sigma^2 (n,))`` of the predicted points (computed once:
+        the fit evaluates the prediction terms many times per frame)."""
+        ok = torch.isfinite(self.points).all(-1)
+        return ok.nonzero().flatten(), self.points[ok], 2 * self.sigma[ok] ** 2
 
 
 @dataclass
@@ -131,11 +139,11 @@ def prediction_energy(points: torch.Tensor, predictions: list[Prediction]) -> to
     """The prediction terms of :func:`prior_energy` for body points ``(..., J, 2)``: ``(...)``."""
     e = points.new_zeros(points.shape[:-2])
     for pred in predictions:
-        ok = torch.isfinite(pred.points).all(-1)
-        if pred.weight <= 0 or not ok.any():
+        idx, target, denom = pred.terms
+        if pred.weight <= 0 or len(idx) == 0:
             continue
-        d = points[..., ok, :] - pred.points[ok]
-        q = (d * d).sum(-1) / (2 * pred.sigma[ok] ** 2)
+        d = points[..., idx, :] - target
+        q = (d * d).sum(-1) / denom
         if pred.robust is not None:
             c2 = pred.robust ** 2
             q = c2 * torch.log1p(q / c2)
