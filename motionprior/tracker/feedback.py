@@ -21,7 +21,8 @@ from .body import PART_END, PART_START
 # On 10 tracked frames, constant bones carry the tracker's own errors into the forecast (both
 # arms toward the camera: a part lost at frame 31 instead of never), and the outlier screen
 # takes fast limbs for outliers (JHMDB: PCK 48.7 -> 47.5 %); the tracker's confidence says more.
-_FORECAST = dict(ground_contact=False, num_yaw_starts=8, keep_hypotheses=2, em_iters=3, exact_iters=0,
+# 4 yaw starts: the same tracks within 0.04 px on the synthetic cases, 1.08x the tracker's speed.
+_FORECAST = dict(ground_contact=False, num_yaw_starts=4, keep_hypotheses=2, em_iters=3, exact_iters=0,
              top_components=4, fix_bone_lengths=False, outlier_screen=0.0,
              # the tracker was benchmarked without these; the forecast frame is unseen anyway
              restore_detail=False, depth_smooth_s=0.0, exact_screen_dim=0)
