@@ -99,7 +99,7 @@ _EXTENSION = [END_EXTENSION.get(p.split("_", 1)[-1], 0.0) for p in PART_NAMES]
 # index is converted anew on every use
 _ANGLES_T, _LENGTHS_T = torch.tensor(ANGLES), torch.tensor(LENGTHS)
 _START_T, _END_T = torch.tensor(PART_START), torch.tensor(PART_END)
-_EXTENSION_T = {dt: torch.tensor(_EXTENSION, dtype=dt) for dt in (torch.float32, torch.float64)}
+_EXTENSION_T = torch.tensor(_EXTENSION)
 
 
 def chain_matrix(shoulder_drop, hip_rise, chest_fraction: float, dtype=torch.float32) -> torch.Tensor:
@@ -153,7 +153,7 @@ def part_segments(params: torch.Tensor, const: BodyConstants, points: torch.Tens
     """
     pts = body_points(params, const) if points is None else points
     a, b = pts[..., _START_T, :], pts[..., _END_T, :]
-    ext = _EXTENSION_T[params.dtype] if params.dtype in _EXTENSION_T and params.device.type == "cpu" else params.new_tensor(_EXTENSION)
+    ext = _EXTENSION_T.to(params)  # no copy for float32 on the CPU
     b = b + ext[:, None] * (b - a)
     w = const.widths.to(params).expand(*params.shape[:-1], NUM_PARTS)
     return a, b, w
