@@ -15,7 +15,13 @@ Cases:
    full tracker is also run with them as detections to favour (beyond the paper); each
    method's PCK minus the full tracker's comes with a 95 % interval from resampling the frames
    (the same draws for all methods);
-3. frames per second at 320x240 and 640x480.
+3. frames per second at 320x240 and 640x480;
+4. (beyond the issue) a real sideways walk, ``sports2d_demo`` frames 80-129 ($MOTIONPRIOR_DATA;
+   needs ``motionprior[detect]``): a woman about 380 px tall walks across the frame while a
+   man stands in the background. The init is MediaPipe's frame 80 on a box around her
+   (``detect_video(box=...)``), and the reference is MediaPipe's points on that crop
+   (a detector, not ground truth): the share of its confident points (>= 0.8) more than 0.1
+   body heights from the track, overall and for the arms and legs (elbow to hand, knee to toe).
 
 Methods: the full tracker (multi-frame templates, support maps, 3D feedback from the prior),
 the tracker with a single-frame template (Ju et al.), without support maps, without 3D
@@ -173,6 +179,42 @@ def run_jhmdb(prior, root: Path) -> None:
             print(f"  {name:<10}" + " ".join(f"{n} {v:.0f}" for n, v in zip(JHMDB_JOINTS, pj)))
 
 
+def run_sideways(prior, root: Path, start: int = 80, frames: int = 50) -> None:
+    video = root / "video" / "sports2d_demo" / "demo.mp4"
+    try:
+        from motionprior.detect import detect_video, detector_available
+    except ImportError:
+        detector_available = lambda: False
+    if not video.is_file() or not detector_available():
+        why = f"{video} not found" if not video.is_file() else "mediapipe is not installed (motionprior[detect])"
+        print(f"\nsideways walk: skipped ({why})")
+        return
+    from motionprior.skeleton import JOINT_INDEX
+
+    clip, _ = read_video(video, max_frames=start + frames)
+    clip = clip[start:]
+    ref = detect_video(clip, box=(1050, 480, 1450, 994))                 # the woman, not the man
+    init = complete_pose(ref.points[0])
+    height = np.nanmax(ref.points[..., 1], 1) - np.nanmin(ref.points[..., 1], 1)
+    sure = (ref.confidence >= 0.8) & np.isfinite(ref.points).all(-1)
+    limbs = {k: [JOINT_INDEX[f"{s}_{j}"] for s in "lr" for j in js]
+             for k, js in (("arms", ("elbow", "wrist", "hand")), ("legs", ("knee", "ankle", "toe")))}
+    print(f"\n| sports2d sideways walk (frames {start}-{start + frames - 1}) | far % | arms far % | legs far % "
+          "| median px | frames/s |")
+    print("|---|---|---|---|---|---|")
+    rows = [(m, track(clip, init, prior=prior, **o)) for m, o in METHODS.items()]
+    t0 = time.perf_counter()
+    lk = lucas_kanade(clip, init)
+    rows = [(m, r.points, f"{r.num_frames / r.seconds:.1f}") for m, r in rows]
+    rows.append(("lucas_kanade", lk, f"{len(lk) / (time.perf_counter() - t0):.1f}"))
+    for method, pts, fps in rows:
+        err = np.linalg.norm(pts - ref.points, axis=-1)
+        far = (err > 0.1 * height[:, None]) & sure
+        share = lambda idx: 100 * far[:, idx].sum() / max(1, sure[:, idx].sum())
+        print(f"| {method} | {100 * far.sum() / sure.sum():.1f} | {share(limbs['arms']):.1f} | {share(limbs['legs']):.1f} "
+              f"| {np.median(err[sure]):.1f} | {fps} |", flush=True)
+
+
 def run_speed(prior) -> None:
     print("\n| image | body height px | frames/s (full) | frames/s (no 3D feedback) |")
     print("|---|---|---|---|")
@@ -201,7 +243,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--prior", default=None, help="SnippetPrior checkpoint for the 3D feedback")
     ap.add_argument("--frames", type=int, default=100)
-    ap.add_argument("--skip", nargs="*", default=[], choices=["synthetic", "jhmdb", "speed"])
+    ap.add_argument("--skip", nargs="*", default=[], choices=["synthetic", "jhmdb", "speed", "sideways"])
     args = ap.parse_args()
     if args.prior:
         prior = SnippetPrior.load(args.prior)
@@ -213,11 +255,15 @@ def main() -> None:
     print(f"prior: {prior}")
     if "synthetic" not in args.skip:
         run_synthetic(prior, args.frames)
-    if "jhmdb" not in args.skip:
-        root = Path(os.environ.get("MOTIONPRIOR_DATA", "../shared"))
+    root = Path(os.environ.get("MOTIONPRIOR_DATA", "../shared"))
+    real = None
+    if "jhmdb" not in args.skip or "sideways" not in args.skip:
         real = prior if args.prior else cmu_prior(root)
-        print(f"\nJHMDB prior: {real}")
+        print(f"\nprior for the real video: {real}")
+    if "jhmdb" not in args.skip:
         run_jhmdb(real, root)
+    if "sideways" not in args.skip:
+        run_sideways(real, root)
     if "speed" not in args.skip:
         run_speed(prior)
 

@@ -144,9 +144,10 @@ def cmd_detect(args) -> None:
     from .tracker.init import init_from_keypoints
     from .skeleton import JOINT_NAMES
 
+    box = _box(args.box) if args.box else None
     frames, fps = read_video(_exists(args.video, "video"), max_frames=args.max_frames)
     out = check_writable(args.out)
-    kp = detect_video(frames, progress=not args.quiet)
+    kp = detect_video(frames, progress=not args.quiet, box=box, start=args.frame if box is not None else 0)
     init = init_from_keypoints(kp, frame=args.frame, min_confidence=args.min_confidence)
     doc = points_json(kp.points, kp.confidence, range(kp.num_frames), (kp.height, kp.width), fps,
                       detector="mediapipe pose 0.10.21 (pose_landmark_full)")
@@ -167,6 +168,16 @@ def cmd_detect(args) -> None:
     print(f"detected a person in {int(np.isfinite(kp.points).all(-1).any(-1).sum())} of {kp.num_frames} frames")
     for p in written:
         print(f"  {p}")
+
+
+def _box(text: str) -> list[float]:
+    try:
+        box = [float(v) for v in text.split(",")]
+    except ValueError:
+        box = []
+    if len(box) != 4:
+        raise MotionPriorError(f"--box must be four numbers x0,y0,x1,y1 in pixels; got {text!r}")
+    return box
 
 
 def _repo_file(*parts: str) -> Path:
@@ -242,6 +253,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("video")
     e.add_argument("--out", required=True)
     e.add_argument("--frame", type=int, default=0, help="frame of the init file")
+    e.add_argument("--box", default=None, metavar="X0,Y0,X1,Y1",
+                   help="pixels around the person to detect at --frame, for videos with several people: "
+                        "detection starts there and follows that person (earlier frames are left empty)")
     e.add_argument("--min-confidence", type=float, default=0.5)
     e.add_argument("--prior", default=None, help="a SnippetPrior checkpoint: also lift the detections to 3D")
     e.add_argument("--max-frames", type=int, default=None)
