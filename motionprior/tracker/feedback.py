@@ -58,14 +58,18 @@ def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: 
     n = min(len(points), L - 1)
     if n < max(2, min_frames):
         return None
-    pts = np.full((n + 1, NUM_JOINTS, 2), np.nan)
-    pts[:n] = points[-n:]
-    conf = np.zeros((n + 1, NUM_JOINTS))
-    conf[:n] = np.where(confidence[-n:] >= min_confidence, confidence[-n:], 0.0)
-    if (conf[:n] > 0).sum() < 6:
+    # the frames seen end the snippet and the predicted frame is its last: with fewer than L - 1
+    # frames, missing ones go first, never between them and the prediction, so the predicted
+    # frame is never the snippet's middle one, whose pelvis the canonical frame pins (its std
+    # would then leave out where the body has moved to)
+    pts = np.full((L, NUM_JOINTS, 2), np.nan)
+    pts[L - 1 - n:L - 1] = points[-n:]
+    conf = np.zeros((L, NUM_JOINTS))
+    conf[L - 1 - n:L - 1] = np.where(confidence[-n:] >= min_confidence, confidence[-n:], 0.0)
+    if (conf > 0).sum() < 6:
         return None
     res = reconstruct(pts, prior, confidence=conf, **_FORECAST)
     s = float(res.scale[-1])
-    nxt = res.joints3d[n].double()
+    nxt = res.joints3d[L - 1].double()
     depth = 0.5 * (nxt[PART_START, 2] + nxt[PART_END, 2])
-    return Forecast(s * nxt[:, :2], s * res.joint_std[n].double(), depth)
+    return Forecast(s * nxt[:, :2], s * res.joint_std[L - 1].double(), depth)

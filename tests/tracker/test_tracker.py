@@ -128,6 +128,23 @@ def test_forecast_predicts_the_next_frame_of_a_walk():
     assert fc.part_depth.shape == (14,) and torch.isfinite(fc.sigma).all()
 
 
+def test_a_forecast_from_fewer_frames_is_less_sure_of_the_pelvis():
+    """With fewer than 10 frames seen the predicted frame must not fall on the snippet's middle
+    frame, whose pelvis the canonical frame pins: there its std left out where the body had
+    moved to (sports2d: a pelvis 28-35 px off at a std of 0.9 px dragged the track away)."""
+    motions = generate_dataset(num_subjects=6, motions_per_subject=4, num_frames=90, kinds=["walk"], seed=3)
+    x = snippets_from_motions(motions, 11, 2, mirror=True)
+    prior = SnippetPrior(PriorConfig(num_components=4, rank=20, kmeans_restarts=1), SnippetLayout()).fit(x)
+    for seed, theta in ((21, 0.5), (22, 1.5), (23, 1.57)):
+        walk = generate_motion("walk", rng=np.random.default_rng(seed), num_frames=20)
+        v = render_video(walk, image_size=(240, 480), body_height_px=180, theta=theta)
+        few = forecast(prior, v.points2d[5:10], np.ones((5, 20)))
+        many = forecast(prior, v.points2d[:10], np.ones((10, 20)))
+        assert float(few.sigma[0]) >= float(many.sigma[0]), (seed, float(few.sigma[0]), float(many.sigma[0]))
+        err = float(np.linalg.norm(few.points[0].numpy() - v.points2d[10, 0]))
+        assert err < 3 * float(few.sigma[0]) + 1.0, (seed, err, float(few.sigma[0]))
+
+
 def test_bad_input_gets_clear_errors(tmp_path):
     frames, p0, _ = _still_video(_pose(), frames=2)
     with pytest.raises(MotionPriorError, match="no such file"):
