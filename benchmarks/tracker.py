@@ -180,17 +180,14 @@ def run_jhmdb(prior, root: Path) -> None:
 
 
 def run_sideways(prior, root: Path, start: int = 80, frames: int = 50) -> None:
+    from motionprior.detect import detect_video, detector_available
+    from motionprior.skeleton import JOINT_INDEX
+
     video = root / "video" / "sports2d_demo" / "demo.mp4"
-    try:
-        from motionprior.detect import detect_video, detector_available
-    except ImportError:
-        detector_available = lambda: False
     if not video.is_file() or not detector_available():
         why = f"{video} not found" if not video.is_file() else "mediapipe is not installed (motionprior[detect])"
         print(f"\nsideways walk: skipped ({why})")
         return
-    from motionprior.skeleton import JOINT_INDEX
-
     clip, _ = read_video(video, max_frames=start + frames)
     clip = clip[start:]
     ref = detect_video(clip, box=(1050, 480, 1450, 994))                 # the woman, not the man
