@@ -146,6 +146,9 @@ def cmd_detect(args) -> None:
 
     box = _box(args.box) if args.box else None
     frames, fps = read_video(_exists(args.video, "video"), max_frames=args.max_frames)
+    if not 0 <= args.frame < len(frames):
+        raise MotionPriorError(f"--frame {args.frame} is outside {args.video}, which has {len(frames)} frames "
+                               f"(0..{len(frames) - 1})")
     out = check_writable(args.out)
     kp = detect_video(frames, progress=not args.quiet, box=box, start=args.frame if box is not None else 0)
     init = init_from_keypoints(kp, frame=args.frame, min_confidence=args.min_confidence)

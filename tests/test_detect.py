@@ -78,6 +78,13 @@ def test_detect_rejects_a_malformed_box_before_reading_the_video(tmp_path, capsy
     assert cli(["detect", str(tmp_path / "none.mp4"), "--out", str(tmp_path / "o"), "--box", "1,2,3"]) == 2
     assert "--box must be four numbers" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+    from motionprior.io.video import write_video
+
+    video = write_video(tmp_path / "short.mp4", np.zeros((3, 32, 48, 3), np.uint8), 30.0)
+    assert cli(["detect", str(video), "--out", str(tmp_path / "o"), "--frame", "5", "--box", "0,0,40,30"]) == 2
+    err = capsys.readouterr().err
+    assert "--frame 5 is outside" in err and "3 frames" in err
+    assert not (tmp_path / "o").exists()
 
 
 def test_a_box_picks_the_person_to_detect(shared_data):
