@@ -199,10 +199,10 @@ def run_sideways(prior, root: Path, start: int = 80, frames: int = 50) -> None:
     print(f"\n| sports2d sideways walk (frames {start}-{start + frames - 1}) | far % | arms far % | legs far % "
           "| median px | frames/s |")
     print("|---|---|---|---|---|---|")
-    rows = [(m, track(clip, init, prior=prior, **o)) for m, o in METHODS.items()]
+    results = {m: track(clip, init, prior=prior, **o) for m, o in METHODS.items()}
     t0 = time.perf_counter()
     lk = lucas_kanade(clip, init)
-    rows = [(m, r.points, f"{r.num_frames / r.seconds:.1f}") for m, r in rows]
+    rows = [(m, r.points, f"{r.num_frames / r.seconds:.1f}") for m, r in results.items()]
     rows.append(("lucas_kanade", lk, f"{len(lk) / (time.perf_counter() - t0):.1f}"))
     for method, pts, fps in rows:
         err = np.linalg.norm(pts - ref.points, axis=-1)

@@ -79,17 +79,17 @@ def follow_box(landmarks: np.ndarray, image_hw: tuple[int, int], margin: float =
     if ok.sum() < 4:
         return None
     lo, hi = landmarks[ok, :2].min(0), landmarks[ok, :2].max(0)
-    c, half = 0.5 * (lo + hi), 0.5 * (1 + 2 * margin) * max(float((hi - lo).max()), 16.0)
-    H, W = image_hw
-    return np.array([max(0.0, c[0] - half), max(0.0, c[1] - half), min(float(W), c[0] + half),
-                     min(float(H), c[1] + half)])
+    return _clipped(0.5 * (lo + hi), 0.5 * (1 + 2 * margin) * max(float((hi - lo).max()), 16.0), image_hw)
 
 
 def _grow(box: np.ndarray, image_hw: tuple[int, int], factor: float = 1.2) -> np.ndarray:
+    return _clipped(0.5 * (box[:2] + box[2:]), 0.5 * factor * (box[2:] - box[:2]), image_hw)
+
+
+def _clipped(centre: np.ndarray, half, image_hw: tuple[int, int]) -> np.ndarray:
+    """The box ``centre +- half`` (pixels) clipped to an ``(H, W)`` frame: ``(4,)`` x0, y0, x1, y1."""
     H, W = image_hw
-    c, half = 0.5 * (box[:2] + box[2:]), 0.5 * factor * (box[2:] - box[:2])
-    return np.array([max(0.0, c[0] - half[0]), max(0.0, c[1] - half[1]), min(float(W), c[0] + half[0]),
-                     min(float(H), c[1] + half[1])])
+    return np.concatenate([np.maximum(centre - half, 0.0), np.minimum(centre + half, [float(W), float(H)])])
 
 
 def detect_landmarks(video, model_complexity: int = 1, progress: bool = False, box=None,
@@ -115,13 +115,12 @@ def detect_landmarks(video, model_complexity: int = 1, progress: bool = False, b
     T, H, W = frames.shape[:3]
     if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or not 0 <= start < T:
         raise MotionPriorError(f"start must be a frame index in 0..{T - 1}; got {start!r}")
-    crop = None if box is None else check_box(box, (H, W))
+    crop = None if box is None else _grow(check_box(box, (H, W)), (H, W), 1.0)
     out = np.full((T, len(MEDIAPIPE_LANDMARKS), 3), np.nan)
     with pose.Pose(static_image_mode=False, model_complexity=model_complexity) as model:
         for t in range(int(start), T):
             x0, y0, x1, y1 = (0, 0, W, H) if crop is None else (
-                int(max(0, np.floor(crop[0]))), int(max(0, np.floor(crop[1]))),
-                int(min(W, np.ceil(crop[2]))), int(min(H, np.ceil(crop[3]))))
+                *np.floor(crop[:2]).astype(int).tolist(), *np.ceil(crop[2:]).astype(int).tolist())
             res = model.process(np.ascontiguousarray(frames[t, y0:y1, x0:x1]))
             if res.pose_landmarks is not None:
                 out[t] = [[x0 + lm.x * (x1 - x0), y0 + lm.y * (y1 - y0), lm.visibility]

@@ -139,8 +139,10 @@ def prediction_energy(points: torch.Tensor, predictions: list[Prediction]) -> to
     """The prediction terms of :func:`prior_energy` for body points ``(..., J, 2)``: ``(...)``."""
     e = points.new_zeros(points.shape[:-2])
     for pred in predictions:
+        if pred.weight <= 0:
+            continue
         idx, target, denom = pred.terms
-        if pred.weight <= 0 or len(idx) == 0:
+        if len(idx) == 0:
             continue
         d = points[..., idx, :] - target
         q = (d * d).sum(-1) / denom

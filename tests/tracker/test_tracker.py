@@ -114,10 +114,17 @@ def test_multi_frame_template_resists_a_glitch():
     assert float(hidden.template(0).mean()) == pytest.approx(1.0)
 
 
-def test_forecast_predicts_the_next_frame_of_a_walk():
+@pytest.fixture(scope="module")
+def walk_prior():
+    """A small prior of synthetic walks, fitted once for the forecast tests."""
     motions = generate_dataset(num_subjects=6, motions_per_subject=4, num_frames=90, kinds=["walk"], seed=3)
     x = snippets_from_motions(motions, 11, 2, mirror=True)
     prior = SnippetPrior(PriorConfig(num_components=4, rank=20, kmeans_restarts=1), SnippetLayout()).fit(x)
+    return prior
+
+
+def test_forecast_predicts_the_next_frame_of_a_walk(walk_prior):
+    prior = walk_prior
     walk = generate_motion("walk", rng=np.random.default_rng(21), num_frames=20)
     v = render_video(walk, image_size=(240, 240), body_height_px=180, theta=0.5)
     t = 10
@@ -128,13 +135,11 @@ def test_forecast_predicts_the_next_frame_of_a_walk():
     assert fc.part_depth.shape == (14,) and torch.isfinite(fc.sigma).all()
 
 
-def test_a_forecast_from_fewer_frames_is_less_sure_of_the_pelvis():
+def test_a_forecast_from_fewer_frames_is_less_sure_of_the_pelvis(walk_prior):
     """With fewer than 10 frames seen the predicted frame must not fall on the snippet's middle
     frame, whose pelvis the canonical frame pins: there its std left out where the body had
     moved to (sports2d: a pelvis 28-35 px off at a std of 0.9 px dragged the track away)."""
-    motions = generate_dataset(num_subjects=6, motions_per_subject=4, num_frames=90, kinds=["walk"], seed=3)
-    x = snippets_from_motions(motions, 11, 2, mirror=True)
-    prior = SnippetPrior(PriorConfig(num_components=4, rank=20, kmeans_restarts=1), SnippetLayout()).fit(x)
+    prior = walk_prior
     for seed, theta in ((21, 0.5), (22, 1.5), (23, 1.57)):
         walk = generate_motion("walk", rng=np.random.default_rng(seed), num_frames=20)
         v = render_video(walk, image_size=(240, 480), body_height_px=180, theta=theta)
