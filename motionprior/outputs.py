@@ -21,6 +21,8 @@ Files (``out/``):
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -42,13 +44,28 @@ def camera_to_world(joints: np.ndarray) -> np.ndarray:
 
 
 def check_writable(out: str | Path) -> Path:
-    """Make ``out`` (a folder) or fail with a clear error before any work is done."""
+    """Fail with a clear error, before any work is done, where the folder ``out`` cannot be
+    made and written; nothing is created (a failure later leaves no empty folder behind)."""
     out = Path(out)
+    base = out
+    while not base.exists() and base.parent != base:  # the nearest existing ancestor
+        base = base.parent
+    if not base.is_dir():
+        raise MotionPriorError(f"output folder {out} cannot be written: {base} is not a folder")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".motionprior_write_test", dir=base)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise MotionPriorError(f"output folder {out} cannot be written: {e.strerror or e}") from e
+    return out
+
+
+def make_output_folder(out: str | Path) -> Path:
+    """:func:`check_writable`, then create ``out`` (with its parents)."""
+    out = check_writable(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".motionprior_write_test"
-        probe.write_bytes(b"")
-        probe.unlink()
     except OSError as e:
         raise MotionPriorError(f"output folder {out} cannot be written: {e.strerror or e}") from e
     return out
@@ -81,7 +98,7 @@ def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views
     from .io.bvh_export import rigid_joints, write_bvh
     from .viz.skeleton3d import save_figure, summary_figure
 
-    out = check_writable(out)
+    out = make_output_folder(out)
     tr, res = result.track, result.reconstruction
     raw = np.asarray(result.joints3d, dtype=np.float64)
     rigid = rigid_joints(raw)  # bone lengths do not depend on the frame

@@ -99,8 +99,7 @@ def test_cli_reconstruct_end_to_end_and_bad_input(prior, clip, tmp_path, capsys)
         assert cli(argv + ["--quiet"]) == 2, name
         err = capsys.readouterr().err
         assert "error:" in err and needle in err, (name, err)
-        o = Path(argv[argv.index("--out") + 1])
-        assert not (o.is_dir() and any(o.iterdir())), name
+        assert not Path(argv[argv.index("--out") + 1]).exists(), name  # not even an empty folder
 
 
 def test_reconstruct_video_passes_detections_to_the_tracker(prior, clip):
