@@ -6,7 +6,6 @@ import time
 
 import numpy as np
 import torch
-from kornia.geometry.transform import build_pyramid
 
 from ..body_parts import PART_NAMES
 from ..errors import MotionPriorError
@@ -19,6 +18,7 @@ from .detections import as_detections, confirmed_confidence
 from .feedback import forecast
 from .fit import FrameFit, Prediction, evaluate_frame, fit_frame, frame_energy, order_scores
 from .init import InitPose, complete_pose, init_from_array, read_init
+from .pyramid import image_pyramid
 from .result import Track
 from .search import search_limbs
 
@@ -53,11 +53,6 @@ def pyramid_levels(body_height_px: float, cfg: TrackerConfig) -> int:
     while fit < cfg.levels and body_height_px / 2 ** fit >= cfg.min_body_px:
         fit += 1
     return fit
-
-
-def _pyramid(frame: np.ndarray, levels: int) -> list[torch.Tensor]:
-    img = torch.from_numpy(frame).permute(2, 0, 1)[None].to(torch.float32) / 255.0
-    return [p[0] for p in build_pyramid(img, levels)]
 
 
 def _resolve_init(init, image_size) -> InitPose:
@@ -122,14 +117,14 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
     orders = depth_orders(torch.float32)
     order = 0
     bank = TemplateBank(cfg.template_frames, cfg.anchor_weight)
-    pyr = _pyramid(frames[pose.frame], levels)
+    pyr = image_pyramid(frames[pose.frame], levels)
     first = fit_frame_at(pyr, const, p0, orders[order], cfg)
     bank.add(first.appearance, first.support)
     fits = [first]
     depths = [orders[order]]
     confs = [torch.where(torch.as_tensor(np.array(pose.given)), 1.0, 0.5).to(torch.float32)]
     for t in range(pose.frame + 1, T):
-        pyr = _pyramid(frames[t], levels)
+        pyr = image_pyramid(frames[t], levels)
         prev = fits[-1]
         before = fits[-2] if len(fits) > 1 else prev
         start = prev.params + 0.5 * (prev.params - before.params)

@@ -8,7 +8,8 @@ from motionprior.tracker.appearance import TemplateBank
 from motionprior.tracker.body import constants_from_points, fit_parameters, body_points
 from motionprior.tracker.config import TrackerConfig
 from motionprior.tracker.search import LIMB_PARTS, candidate_offsets, limb_candidates, search_limbs
-from motionprior.tracker.track import _pyramid, depth_orders, fit_frame_at
+from motionprior.tracker.pyramid import image_pyramid
+from motionprior.tracker.track import depth_orders, fit_frame_at
 
 ARM = [JOINT_INDEX[n] for n in ("l_elbow", "l_wrist", "l_hand")]  # the waving arm
 
@@ -48,10 +49,10 @@ def test_the_search_finds_a_swung_arm():
     const = constants_from_points(true0)
     start = fit_parameters(true0, const)
     depth = depth_orders(torch.float32)[0]
-    first = fit_frame_at(_pyramid(vid.frames[t0], 1), const, start, depth, cfg)
+    first = fit_frame_at(image_pyramid(vid.frames[t0], 1), const, start, depth, cfg)
     bank = TemplateBank(1)
     bank.add(first.appearance, first.support)
-    image = _pyramid(vid.frames[t1], 1)[0]
+    image = image_pyramid(vid.frames[t1], 1)[0]
     vis = torch.ones(len(first.visibility))
     found = search_limbs(start, const, image, bank.template(0), bank.weight(0), depth, vis, [], cfg, 0)
     err = lambda p: float((body_points(p, const)[ARM] - true1[ARM]).norm(dim=-1).mean())

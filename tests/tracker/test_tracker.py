@@ -185,11 +185,26 @@ def test_sample_parts_equals_kornia_warp_affine():
 
 
 def test_the_pyramid_has_the_configured_levels():
-    from motionprior.tracker.track import _pyramid
+    from motionprior.tracker.pyramid import image_pyramid
 
     frame = np.zeros((64, 96, 3), np.uint8)
-    assert [tuple(p.shape[-2:]) for p in _pyramid(frame, 3)] == [(64, 96), (32, 48), (16, 24)]
-    assert len(_pyramid(frame, 1)) == 1
+    assert [tuple(p.shape[-2:]) for p in image_pyramid(frame, 3)] == [(64, 96), (32, 48), (16, 24)]
+    assert len(image_pyramid(frame, 1)) == 1
+
+
+def test_the_pyramid_equals_kornias():
+    from kornia.geometry.transform import build_pyramid
+
+    from motionprior.tracker.pyramid import image_pyramid
+
+    rng = np.random.default_rng(3)
+    for h, w in ((64, 96), (61, 87)):                  # odd sizes: kornia's floor and bilinear resize
+        frame = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+        ref = build_pyramid(torch.from_numpy(frame).permute(2, 0, 1)[None].float() / 255.0, 3)
+        ours = image_pyramid(frame, 3)
+        for a, b in zip(ours, ref):
+            assert a.shape == b.shape[1:] and a.is_contiguous()
+            assert (a - b[0]).abs().max() < 1e-6
 
 
 def test_pyramid_levels_keep_the_body_resolvable():
