@@ -2,9 +2,9 @@
 
 kornia blurs every level with a 5x5 Gaussian (``[1, 4, 6, 4, 1] / 16`` in each direction,
 reflected at the border) as one 2D convolution, then halves it by bilinear interpolation. On
-the CPU that convolution took 130 ms of a 1280x720 frame, more than the frame's whole fit. The
-same kernel is separable, and OpenCV applies it as two 1D passes in a few milliseconds; the
-levels equal kornia's to float rounding (the tests compare them).
+the CPU that convolution took 130 ms of a 1280x720 frame, a quarter of the frame's tracking
+time. The kernel is separable, and OpenCV applies it as two 1D passes in a few milliseconds;
+the levels equal kornia's to float rounding (the tests compare them).
 """
 
 from __future__ import annotations
