@@ -19,7 +19,13 @@ class Reconstruction:
     Attributes:
         joints3d: ``(T, J, 3)`` metres, camera frame: x right, y down, z away from the camera
             (depth known up to one offset for the sequence).
-        joint_std: ``(T, J)`` posterior standard deviation per joint and axis, metres.
+        joint_std: ``(T, J)`` posterior standard deviation per joint and axis (the root of the
+            trace of its 3x3 covariance over 3), metres, under the chosen component, blended
+            over the overlapping windows. It is the pose's uncertainty in each window's
+            canonical frame, whose origin is the pelvis of the window's middle frame: it leaves
+            out the camera's (the rotation, scale and translation are held at their MAP) and
+            the sequence's depth offset, which orthography does not observe. So the pelvis's
+            std is smallest where a window's middle frame weighs most.
         theta: ``(N,)`` yaw of every snippet about the vertical axis, radians.
         scale: ``(N,)`` pixels per metre.
         translation: ``(N, 2)`` image translation ``v``, pixels.
