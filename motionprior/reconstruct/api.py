@@ -27,7 +27,7 @@ def _as_cpu_float64(x) -> torch.Tensor:
     return (x.detach() if torch.is_tensor(x) else torch.as_tensor(np.asarray(x))).to("cpu", torch.float64)
 
 
-def _validate(points2d, confidence, prior) -> tuple[torch.Tensor, torch.Tensor]:
+def _validate(points2d, confidence, prior) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
     devices = sorted({str(b.device) for b in prior.buffers()})
     if devices != ["cpu"]:
         raise MotionPriorError(f"reconstruct() solves on the CPU (float64 batched solves); the prior's buffers are on "
@@ -37,6 +37,7 @@ def _validate(points2d, confidence, prior) -> tuple[torch.Tensor, torch.Tensor]:
         raise MotionPriorError(f"points2d must have shape (T, {NUM_JOINTS}, 2) with T >= 1, pixels; "
                                f"got {tuple(pts.shape)}")
     mask = torch.isfinite(pts).all(-1)
+    conf = None
     if confidence is not None:
         conf = _as_cpu_float64(confidence)
         if conf.shape != pts.shape[:2]:
@@ -51,7 +52,22 @@ def _validate(points2d, confidence, prior) -> tuple[torch.Tensor, torch.Tensor]:
     if names != JOINT_NAMES:
         raise MotionPriorError(f"the prior models joints {names[:4]}..., not motionprior's 20 body points; "
                                "train a prior on motionprior.JOINT_NAMES")
-    return pts, mask
+    return pts, mask, conf
+
+
+def outlier_priors(confidence: torch.Tensor, cfg: ReconstructConfig) -> torch.Tensor | None:
+    """Each point's prior outlier probability ``(T, J)`` from its confidence ``(T, J)``.
+
+    A point of confidence ``c`` is an inlier with prior probability ``c * (1 - outlier_rate)``,
+    so a detector's unsure point is given up more readily when the motion disagrees with it,
+    yet counts in full when it agrees (the inlier probability is the posterior's). ``None``
+    (the scalar ``outlier_rate`` everywhere) where every confidence is 0 or 1, or without the
+    outlier process (``robust=False`` or ``outlier_rate=0``: confidence is then a mask only).
+    """
+    if not cfg.robust or cfg.outlier_rate <= 0 or bool(((confidence == 0) | (confidence == 1)).all()):
+        return None
+    return torch.where(confidence > 0, 1.0 - confidence * (1.0 - cfg.outlier_rate),
+                       torch.full_like(confidence, cfg.outlier_rate))
 
 
 def window_starts(num_frames: int, length: int, stride: int) -> torch.Tensor:
@@ -87,7 +103,9 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
             a sequence shorter than a snippet is padded with missing frames and reconstructed.
         prior: a :class:`~motionprior.SnippetPrior` on the CPU (the solves run there in
             float64; points on another device are copied); the input is assumed to be at its fps.
-        confidence: optional ``(T, J)`` in [0, 1]; 0 means missing.
+        confidence: optional ``(T, J)`` in [0, 1]; 0 means missing. With the outlier process
+            (the default) a point of confidence ``c`` is a priori an inlier with probability
+            ``c * (1 - outlier_rate)`` (:func:`outlier_priors`).
         config: a :class:`ReconstructConfig`; keyword ``options`` override its fields.
 
     Returns:
@@ -101,13 +119,14 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
         torch.Size([120, 20, 3])
     """
     cfg = replace(config or ReconstructConfig(), **options) if options else (config or ReconstructConfig())
-    pts, mask = _validate(points2d, confidence, prior)
+    pts, mask, conf = _validate(points2d, confidence, prior)
     T = pts.shape[0]
     L = prior.layout.length
     T_pad = max(T, L)
     if T_pad > T:  # too short for one snippet: the missing frames are left to the prior
         pts = torch.cat([pts, torch.full((T_pad - T, NUM_JOINTS, 2), float("nan"), dtype=pts.dtype)])
         mask = torch.cat([mask, torch.zeros(T_pad - T, NUM_JOINTS, dtype=torch.bool)])
+        conf = None if conf is None else torch.cat([conf, torch.zeros(T_pad - T, NUM_JOINTS, dtype=conf.dtype)])
     pt, mom, st = prior_tensors(prior, cfg.exact_dim)
     observed = pts
     screened = mask
@@ -123,7 +142,11 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
         pts = rescale_bones(seen, 1.0 / factors, ref, anchors=screened)  # suspects drag no child
     starts, y, m = cut_windows(pts, mask, L, cfg.stride)
     w0 = None if screened is mask else cut_windows(pts, screened, L, cfg.stride)[2]
-    hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom, st=st, weights0=w0)
+    rate = None if conf is None else outlier_priors(conf, cfg)
+    if rate is not None:
+        idx = starts[:, None] + torch.arange(L)[None]
+        rate = rate[idx].reshape(len(starts), -1)
+    hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom, st=st, weights0=w0, outlier_prior=rate)
     N, H = hyp.theta.shape
     ar = torch.arange(N)
     snip = hyp.snippet.reshape(N, H, L, NUM_JOINTS, 3)

@@ -155,24 +155,26 @@ def _moments(pt, mom, comps, y, mask, theta, scale, offset, cfg, chunk, rank=Non
     return tuple(torch.cat([p[i] for p in parts]) for i in range(3))
 
 
-def _robust_weights(x, y, mask, theta, scale, offset, cfg, out_std, extra_var=None):
+def _robust_weights(x, y, mask, theta, scale, offset, cfg, out_std, extra_var=None, rate=None):
     resid = y - project(x, theta, scale, offset, cfg.pitch, cfg.roll)
-    ll, p_in = point_log_likelihood(resid, cfg.sigma, cfg.outlier_rate if cfg.robust else 0.0,
+    rate = cfg.outlier_rate if rate is None else rate
+    ll, p_in = point_log_likelihood(resid, cfg.sigma, rate if cfg.robust else 0.0,
                                     out_std if cfg.robust else None, extra_var)
     return torch.where(mask, ll, torch.zeros_like(ll)), torch.where(mask, p_in, torch.zeros_like(p_in))
 
 
-def objective(prior, x, y, mask, theta, scale, offset, cfg, out_std):
+def objective(prior, x, y, mask, theta, scale, offset, cfg, out_std, rate=None):
     """Log-posterior of eq. (2) with the robust likelihood at snippets ``x``: ``(B,)`` nats.
 
-    Used by the autograd refinement, where ``x`` is free in all ``D`` dimensions.
+    Used by the autograd refinement, where ``x`` is free in all ``D`` dimensions. ``rate``:
+    ``(B, P)`` per-point outlier priors (``cfg.outlier_rate`` when ``None``).
     """
-    ll, _ = _robust_weights(x, y, mask, theta, scale, offset, cfg, out_std)
+    ll, _ = _robust_weights(x, y, mask, theta, scale, offset, cfg, out_std, rate=rate)
     return ll.sum(-1) + prior.log_prob(x.reshape(x.shape[0], -1).to(prior.means.dtype)).to(ll.dtype)
 
 
 def em_score(log_post: torch.Tensor, w: torch.Tensor, mask: torch.Tensor, resid: torch.Tensor,
-             cfg: ReconstructConfig, out_std: torch.Tensor) -> torch.Tensor:
+             cfg: ReconstructConfig, out_std: torch.Tensor, rate: torch.Tensor | None = None) -> torch.Tensor:
     """Score of a hypothesis after EM, ``(B,)`` nats: the component's log-evidence of the
     inliers (with the leftover variance integrated out) plus the outlier process's share.
 
@@ -186,12 +188,14 @@ def em_score(log_post: torch.Tensor, w: torch.Tensor, mask: torch.Tensor, resid:
         log_post: ``(B,)`` ``log pi_j + log p(y | j, camera)`` under the inlier weights ``w``
             (as :func:`~motionprior.reconstruct.exact.exact_posteriors` takes them).
         w, mask: ``(B, P)``; resid: ``(B, P, 2)`` image residuals of the MAP snippet.
+        rate: ``(B, P)`` per-point outlier priors (``cfg.outlier_rate`` when ``None``).
     """
     if not cfg.robust or cfg.outlier_rate <= 0:
         return log_post
     so = out_std[:, None]
-    log_out = math.log(cfg.outlier_rate) - 0.5 * (resid * resid).sum(-1) / so ** 2 - torch.log(2 * math.pi * so ** 2)
-    extra = (1 - w) * log_out + w * math.log1p(-cfg.outlier_rate)
+    rate = torch.as_tensor(cfg.outlier_rate if rate is None else rate, dtype=resid.dtype)
+    log_out = torch.log(rate) - 0.5 * (resid * resid).sum(-1) / so ** 2 - torch.log(2 * math.pi * so ** 2)
+    extra = (1 - w) * log_out + w * torch.log1p(-rate)
     w_eff = effective_weights(w)
     norm = math.log(2 * math.pi * cfg.sigma ** 2)
     soft = mask & (w_eff > 0) & (w_eff < 1)
@@ -220,7 +224,8 @@ def _distinct_best(theta: torch.Tensor, score: torch.Tensor, keep: int, min_gap:
 
 def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
                    cfg: ReconstructConfig, chunk: int = 4, mom: PriorMoments | None = None,
-                   st: SubspaceTensors | None = None, weights0: torch.Tensor | None = None) -> Hypotheses:
+                   st: SubspaceTensors | None = None, weights0: torch.Tensor | None = None,
+                   outlier_prior: torch.Tensor | None = None) -> Hypotheses:
     """MAP snippets with their cameras for every window.
 
     Multi-start EM: an all-component E-step at every start yaw (in each component's leading
@@ -237,6 +242,8 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         cfg: options.
         weights0: ``(N, P)`` inlier weights of the first E-step (``mask`` when ``None``), e.g.
             without the points :func:`~motionprior.reconstruct.outliers.temporal_outliers` flags.
+        outlier_prior: ``(N, P)`` each point's prior outlier probability (``cfg.outlier_rate``
+            for all when ``None``), e.g. from a detector's confidence.
 
     Returns:
         :class:`Hypotheses` with ``cfg.keep_hypotheses`` per snippet.
@@ -250,6 +257,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     yb, mb = y.repeat_interleave(H, 0), mask.repeat_interleave(H, 0)          # (B, P, ...)
     theta = (torch.arange(H, dtype=dt) * (2 * math.pi / H)).repeat(N)
     out_std = cfg.outlier_sigma * body_size(yb, mb)
+    rate = None if outlier_prior is None else outlier_prior.to(dt).repeat_interleave(H, 0)
     x0 = (pt.log_weights.exp()[:, None, None] * pt.means).sum(0).expand(N * H, P, 3)
     q0 = project(x0, theta, torch.ones_like(theta), torch.zeros(N * H, 2, dtype=dt), cfg.pitch, cfg.roll)
     w = mb.to(dt) if weights0 is None else weights0.to(dt).repeat_interleave(H, 0) * mb
@@ -259,8 +267,8 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     ar = torch.arange(N * H)
     if not cfg.closed_form:  # the autograd-only ablation: from the mean snippet at every start
         x, theta, scale, offset, obj = refine_map(prior, x0, theta, scale, offset, yb, mb, out_std, cfg,
-                                                  cfg.refine_steps)
-        _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)
+                                                  cfg.refine_steps, rate)
+        _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, rate=rate)
         resp = prior.responsibilities(x.reshape(N * H, -1).to(prior.means.dtype)).to(dt)
         return _keep(N, H, cfg, theta, scale, offset, resp.argmax(1), x, obj, inlier, resp,
                      torch.zeros(N * H, dtype=torch.bool))
@@ -283,13 +291,14 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         extra = left[ar, best][:, None].expand(-1, P)
         theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
-        _, p_in = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, extra)
+        _, p_in = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, extra, rate)
         w = p_in if cfg.robust else mb.to(dt)
         if it == min(1, cfg.em_iters - 1) and cfg.keep_hypotheses < H:  # drop the starts that lost
             keep = _distinct_best(theta.reshape(N, H), log_post.max(1).values.reshape(N, H), cfg.keep_hypotheses)
             sel = (torch.arange(N)[:, None] * H + keep).flatten()
             yb, mb, w, theta, scale, offset, out_std, comps, log_post = (
                 t[sel] for t in (yb, mb, w, theta, scale, offset, out_std, comps, log_post))
+            rate = None if rate is None else rate[sel]
             H = cfg.keep_hypotheses
             ar = torch.arange(N * H)
     cfg = final_cfg
@@ -307,7 +316,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
         if cfg.robust:
-            w = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)[1]
+            w = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, rate=rate)[1]
     # with missing points the leading directions rank the components less reliably: those
     # windows have all their components solved in full
     comps, log_post, x, approx = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=screen,
@@ -315,14 +324,14 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     best = log_post.argmax(1)
     comp = comps[ar, best]
     resid = yb - project(x, theta, scale, offset, cfg.pitch, cfg.roll)
-    obj = em_score(log_post[ar, best], w, mb, resid, cfg, out_std)
+    obj = em_score(log_post[ar, best], w, mb, resid, cfg, out_std, rate)
     full_resp = torch.zeros(N * H, K, dtype=dt)
     full_resp.scatter_(1, comps, torch.softmax(log_post, 1))
     inlier = w
     if cfg.refine_steps:  # from the EM's MAP, which the exact prior density rates sanely
         x, theta, scale, offset, obj = refine_map(prior, x, theta, scale, offset, yb, mb, out_std, cfg,
-                                                  cfg.refine_steps)
-        _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std)
+                                                  cfg.refine_steps, rate)
+        _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, rate=rate)
         approx = torch.zeros_like(approx)  # refined in all directions
     return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, full_resp, approx)
 

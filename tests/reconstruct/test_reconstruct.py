@@ -241,6 +241,32 @@ def test_outlier_point_gets_low_inlier_probability(synth, walk):
     assert d_robust < 0.8 * d_plain, (float(d_robust), float(d_plain))
 
 
+def test_a_low_confidence_gives_a_point_up_sooner_only_where_it_disagrees(synth, walk):
+    prior, _, _ = synth
+    y, _ = walk
+    bad = y.clone()
+    bad[20, 10] += torch.tensor([6.0, -4.5], dtype=F64)  # 7.5 px off: kept at full confidence
+    conf = torch.ones(40, 20)
+    conf[20:22, 10] = 0.1  # frame 21's point is right
+    sure = reconstruct(bad, prior, ground_contact=False)
+    unsure = reconstruct(bad, prior, confidence=conf, ground_contact=False)
+    assert float(sure.inlier_prob[20, 10]) > 0.9 and float(unsure.inlier_prob[20, 10]) < 0.8
+    assert float(unsure.inlier_prob[21, 10]) > 0.99
+    # without the outlier process a confidence is only a mask
+    plain = [reconstruct(bad, prior, confidence=c, ground_contact=False, robust=False) for c in (None, conf)]
+    torch.testing.assert_close(plain[0].joints3d, plain[1].joints3d)
+
+
+def test_outlier_priors_from_confidence():
+    from motionprior.reconstruct.api import outlier_priors
+
+    cfg = ReconstructConfig(outlier_rate=0.05)
+    conf = torch.tensor([[1.0, 0.5, 0.0, 0.2]], dtype=F64)
+    torch.testing.assert_close(outlier_priors(conf, cfg), torch.tensor([[0.05, 0.525, 0.05, 0.81]], dtype=F64))
+    assert outlier_priors(torch.tensor([[1.0, 0.0]], dtype=F64), cfg) is None  # a mask: the scalar rate
+    assert outlier_priors(conf, ReconstructConfig(robust=False)) is None
+
+
 def test_stitching_is_exact_on_identical_overlaps():
     g = torch.Generator().manual_seed(0)
     seq = torch.randn(30, 20, 3, generator=g, dtype=F64)
