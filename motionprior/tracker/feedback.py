@@ -65,7 +65,9 @@ def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: 
     pts = np.full((L, NUM_JOINTS, 2), np.nan)
     pts[L - 1 - n:L - 1] = points[-n:]
     conf = np.zeros((L, NUM_JOINTS))
-    conf[L - 1 - n:L - 1] = np.where(confidence[-n:] >= min_confidence, confidence[-n:], 0.0)
+    # a mask, not the lift's outlier priors: with those the JHMDB track got worse (median error
+    # 7.6 -> 8.0 % of body height), see docs/evaluation-notes.md
+    conf[L - 1 - n:L - 1] = (confidence[-n:] >= min_confidence).astype(float)
     if (conf > 0).sum() < 6:
         return None
     res = reconstruct(pts, prior, confidence=conf, **_FORECAST)
