@@ -58,6 +58,23 @@ def to_camera(points: torch.Tensor, theta: torch.Tensor, pitch=0.0, roll=0.0) ->
     return points @ R.transpose(-1, -2)
 
 
+def camera_to_world(points, pitch=0.0, roll=0.0) -> torch.Tensor:
+    """Camera-frame points ``(..., N, 3)`` (metres, x right, y down, z away) to the world
+    (metres, Y up) of a camera at yaw 0 with the known ``pitch`` and ``roll`` (radians):
+    the inverse of :func:`to_camera` at ``theta = 0``, so the ground stays level when the
+    camera looked down. Returns float64.
+
+    Example:
+        >>> import torch
+        >>> X = torch.tensor([[0.3, 1.0, -0.2]], dtype=torch.float64)
+        >>> cam = to_camera(X, torch.tensor(0.0, dtype=torch.float64), pitch=0.2)
+        >>> torch.allclose(camera_to_world(cam, pitch=0.2), X)
+        True
+    """
+    x = torch.as_tensor(points, dtype=torch.float64)
+    return x @ world_to_camera(torch.zeros((), dtype=torch.float64), pitch, roll)   # rows: R^T x
+
+
 def project(points: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor,
             pitch=0.0, roll=0.0) -> torch.Tensor:
     """Render world points to pixels.

@@ -156,8 +156,6 @@ def cmd_detect(args) -> None:
                       detector="mediapipe pose 0.10.21 (pose_landmark_full)")
     written = [atomic_write_json(out / "detections.json", doc), atomic_write_json(out / "init.json", init, indent=1)]
     if args.prior:
-        from .io.bvh_export import write_bvh
-        from .outputs import camera_to_world
         from .prior import SnippetPrior
         from .reconstruct import reconstruct
 
@@ -166,7 +164,7 @@ def cmd_detect(args) -> None:
         joints = res.joints3d.numpy()
         written.append(atomic_write(out / "motion3d_detector.npz", lambda t: np.savez_compressed(
             t, joints3d=joints, joint_std=res.joint_std.numpy(), joint_names=np.array(JOINT_NAMES)), suffix=".npz"))
-        write_bvh(out / "motion_detector.bvh", camera_to_world(joints), fps)
+        res.save_bvh(out / "motion_detector.bvh", fps=fps)
         written.append(out / "motion_detector.bvh")
     print(f"detected a person in {int(np.isfinite(kp.points).all(-1).any(-1).sum())} of {kp.num_frames} frames")
     for p in written:

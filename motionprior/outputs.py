@@ -31,16 +31,13 @@ from .atomic import atomic_write, atomic_write_json
 from .errors import MotionPriorError
 from .skeleton import JOINT_NAMES
 
-def camera_to_world(joints: np.ndarray) -> np.ndarray:
-    """``(T, J, 3)`` camera-frame metres -> world metres (Y up, the camera looking along -Z):
-    the inverse of :func:`~motionprior.camera.world_to_camera` at yaw 0."""
-    import torch
+def camera_to_world(joints: np.ndarray, pitch: float = 0.0, roll: float = 0.0) -> np.ndarray:
+    """``(T, J, 3)`` camera-frame metres -> world metres (Y up, the camera looking along -Z,
+    the known camera ``pitch`` and ``roll`` undone): :func:`motionprior.camera.camera_to_world`
+    as numpy."""
+    from .camera import camera_to_world as to_world
 
-    from .camera import world_to_camera
-
-    R = world_to_camera(torch.zeros((), dtype=torch.float64)).numpy()
-    return np.asarray(joints, dtype=np.float64) @ R   # rows: x_world = R^T x_cam
-
+    return to_world(np.asarray(joints, dtype=np.float64), pitch, roll).numpy()
 
 
 def check_writable(out: str | Path) -> Path:
@@ -102,7 +99,7 @@ def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views
     tr, res = result.track, result.reconstruction
     raw = np.asarray(result.joints3d, dtype=np.float64)
     rigid = rigid_joints(raw)  # bone lengths do not depend on the frame
-    world = camera_to_world(rigid)
+    world = camera_to_world(rigid, res.config.pitch, res.config.roll)
     d = result.diagnostics
     arrays = dict(joints3d=rigid.astype(np.float32), joints3d_raw=raw.astype(np.float32),
                   joint_std=np.asarray(result.joint_std, np.float32),

@@ -2,7 +2,8 @@
 
 The tracker runs with the prior's 3D feedback (each next frame predicted by the snippet prior
 conditioned on the recent track), then the whole track is lifted by :func:`reconstruct` with
-the tracker's per-point confidence (a point it lost counts as missing).
+the tracker's per-point confidence (a point it lost counts as missing; the others are inliers
+a priori in proportion to their confidence).
 """
 
 from __future__ import annotations
@@ -94,7 +95,8 @@ def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None =
             :func:`~motionprior.reconstruct` (a config or a dict of fields). Unless ``solver``
             is a config or sets ``sigma``, the inlier noise is :func:`track_sigma` of the track.
         feedback: feed the prior's 3D prediction back into the tracker.
-        min_confidence: 2D points below this confidence count as missing in the lift.
+        min_confidence: 2D points below this confidence count as missing in the lift; the
+            others' confidences are the lift's outlier priors (:func:`~motionprior.reconstruct.api.outlier_priors`).
         progress: print progress.
         fps: frame rate of a ``video`` array, recorded in the track (see :func:`~motionprior.track`).
         detections: optional 2D detections of every frame, favoured by the tracker (see
@@ -122,7 +124,7 @@ def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None =
         rcfg = ReconstructConfig(**opts)
     conf = np.where(tr.confidence >= min_confidence, tr.confidence, 0.0)
     if (conf > 0).sum() == 0:
-        conf = np.maximum(tr.confidence, 1e-3)  # every point unsure: still lift what was tracked
+        conf = np.ones_like(tr.confidence)  # every point unsure: still lift what was tracked, as plain points
     if progress:
         print(f"reconstruct: lifting {tr.num_frames} frames", flush=True)
     res = reconstruct(tr.points, prior, confidence=conf, config=rcfg)

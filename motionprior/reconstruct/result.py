@@ -69,3 +69,33 @@ class Reconstruction:
     @property
     def num_frames(self) -> int:
         return int(self.joints3d.shape[0])
+
+    def world_joints(self) -> torch.Tensor:
+        """``(T, J, 3)`` float64 metres in a world frame, Y up: the camera frame with the
+        configured camera ``pitch`` and ``roll`` undone, heading as the camera looked (yaw 0,
+        the camera looking along -Z)."""
+        from ..camera import camera_to_world
+
+        return camera_to_world(self.joints3d, self.config.pitch, self.config.roll)
+
+    def save_bvh(self, path, fps: float | None = None, units: str = "cm"):
+        """Write the motion as a BVH file, atomically, on constant bone lengths (the mean of
+        each bone): :func:`~motionprior.io.bvh_export.write_bvh` of :meth:`world_joints`.
+
+        Args:
+            path: a ``.bvh`` file; fps: the frame rate (default: the prior's, :attr:`fps`);
+            units: ``"cm"`` (what :func:`motionprior.load_motion` reads back), ``"m"``,
+            ``"mm"`` or ``"inch"``.
+
+        Returns:
+            ``(T, J, 3)`` float64 numpy metres: the world motion the file encodes.
+
+        Example:
+            >>> res = mp.reconstruct(points2d, prior)                              # doctest: +SKIP
+            >>> res.save_bvh("out/motion.bvh")                                     # doctest: +SKIP
+            >>> mp.load_motion("out/motion.bvh", fps="native").joints.shape        # doctest: +SKIP
+            (120, 20, 3)
+        """
+        from ..io.bvh_export import write_bvh
+
+        return write_bvh(path, self.world_joints().numpy(), self.fps if fps is None else fps, units=units)
