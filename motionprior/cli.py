@@ -160,7 +160,8 @@ def cmd_detect(args) -> None:
         from .reconstruct import reconstruct
 
         prior = SnippetPrior.load(_exists(args.prior, "prior"))
-        res = reconstruct(kp.points, prior, confidence=np.where(kp.confidence >= args.min_confidence, kp.confidence, 0))
+        res = reconstruct(kp.points, prior, confidence=np.where(kp.confidence >= args.min_confidence, kp.confidence, 0),
+                          fps=fps)
         joints = res.joints3d.numpy()
         written.append(atomic_write(out / "motion3d_detector.npz", lambda t: np.savez_compressed(
             t, joints3d=joints, joint_std=res.joint_std.numpy(), joint_names=np.array(JOINT_NAMES)), suffix=".npz"))

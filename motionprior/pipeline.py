@@ -127,7 +127,7 @@ def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None =
         conf = np.ones_like(tr.confidence)  # every point unsure: still lift what was tracked, as plain points
     if progress:
         print(f"reconstruct: lifting {tr.num_frames} frames", flush=True)
-    res = reconstruct(tr.points, prior, confidence=conf, config=rcfg)
+    res = reconstruct(tr.points, prior, confidence=conf, config=rcfg, fps=tr.fps)  # at the prior's rate, and back
     t2 = time.perf_counter()
     pts = np.where((conf > 0)[..., None], tr.points, np.nan)
     rep = reprojection(res, pts)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import replace
 
 import numpy as np
@@ -10,6 +12,7 @@ import torch
 from ..errors import MotionPriorError
 from ..skeleton import JOINT_NAMES, NUM_JOINTS
 from .config import ReconstructConfig
+from .frame_rate import resample_points, slot_points, to_input_rate
 from .bones import fix_bone_lengths
 from .contact import gaussian_smooth
 from .image_detail import restore_image_detail
@@ -94,7 +97,7 @@ def cut_windows(points: torch.Tensor, mask: torch.Tensor, length: int, stride: i
 
 
 def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | None = None,
-                **options) -> Reconstruction:
+                fps: float | None = None, **options) -> Reconstruction:
     """Lift 2D body points to 3D with the snippet prior (MAP of paper eq. 2 per snippet, stitched).
 
     Args:
@@ -102,11 +105,15 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
             :data:`~motionprior.JOINT_NAMES` order; NaN marks a missing point. Any ``T >= 1``:
             a sequence shorter than a snippet is padded with missing frames and reconstructed.
         prior: a :class:`~motionprior.SnippetPrior` on the CPU (the solves run there in
-            float64; points on another device are copied); the input is assumed to be at its fps.
+            float64; points on another device are copied).
         confidence: optional ``(T, J)`` in [0, 1]; 0 means missing. With the outlier process
             (the default) a point of confidence ``c`` is a priori an inlier with probability
             ``c * (1 - outlier_rate)`` (:func:`outlier_priors`).
         config: a :class:`ReconstructConfig`; keyword ``options`` override its fields.
+        fps: the input's frame rate. ``None`` (or the prior's own rate) lifts the frames as
+            they are; another rate is brought to the prior's for the lift (a snippet covers a
+            fixed time) and the result back to the input's ``T`` frames
+            (:mod:`~motionprior.reconstruct.frame_rate`).
 
     Returns:
         :class:`Reconstruction`, ``joints3d`` ``(T, J, 3)`` metres in the camera frame.
@@ -120,6 +127,24 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
     """
     cfg = replace(config or ReconstructConfig(), **options) if options else (config or ReconstructConfig())
     pts, mask, conf = _validate(points2d, confidence, prior)
+    prior_fps = float(prior.layout.fps)
+    if fps is not None:
+        if isinstance(fps, bool) or not isinstance(fps, numbers.Real) or not math.isfinite(fps) or fps <= 0:
+            raise MotionPriorError(f"fps must be a positive number of frames per second; got {fps!r}")
+        if abs(float(fps) - prior_fps) > 1e-3 * prior_fps:
+            T = pts.shape[0]
+            bring = slot_points if fps < prior_fps else resample_points
+            pts, mask, conf = bring(pts, mask, conf, float(fps), prior_fps)
+            if not mask.any():
+                raise MotionPriorError(f"no 2D point is observed in two neighbouring frames, so none survives "
+                                       f"resampling from {fps} to the prior's {prior_fps} frames/s")
+            return to_input_rate(_lift(pts, mask, conf, prior, cfg), T, float(fps))
+    return _lift(pts, mask, conf, prior, cfg)
+
+
+def _lift(pts: torch.Tensor, mask: torch.Tensor, conf: torch.Tensor | None, prior,
+          cfg: ReconstructConfig) -> Reconstruction:
+    """:func:`reconstruct` of validated points at the prior's frame rate."""
     T = pts.shape[0]
     L = prior.layout.length
     T_pad = max(T, L)

@@ -29,7 +29,8 @@ class Reconstruction:
         theta: ``(N,)`` yaw of every snippet about the vertical axis, radians.
         scale: ``(N,)`` pixels per metre.
         translation: ``(N, 2)`` image translation ``v``, pixels.
-        window_starts: ``(N,)`` first frame of every snippet.
+        window_starts: ``(N,)`` first frame of every snippet (an input frame; with ``fps``
+            another rate than the prior's, the nearest one to the snippet's start).
         component: ``(N,)`` the chosen mixture component.
         responsibilities: ``(N, K)`` posterior component probabilities, over the components the
             final E-step solved in full (0 for the others: see ``exact_screen_dim``).
@@ -40,7 +41,8 @@ class Reconstruction:
             walk).
         log_posterior: their sum, nats.
         contacts: ``(T, 2)`` detected (left, right) foot contacts, or ``None``.
-        fps: frame rate of the prior (the input is assumed to be at it).
+        fps: frame rate of the per-frame fields: the input's ``fps`` given to
+            :func:`~motionprior.reconstruct`, else the prior's.
         bone_factors: ``(J,)`` ratio of each bone (joint to parent) of the 2D source to the
             prior's, given back to ``joints3d`` (all 1 with ``adapt_proportions=False``).
         config: the options used.
