@@ -30,7 +30,8 @@ class TrackerConfig:
         feedback_robust: the 3D prediction's penalty turns from quadratic to logarithmic
             beyond about this many sigmas (0: quadratic everywhere).
         feedback_every: frames between 3D predictions.
-        feedback_history: recent frames the 3D prediction is conditioned on.
+        feedback_history: recent frames the 3D prediction is conditioned on, at the prior's frame
+            rate (a video at another rate gives it as many frames as cover the same time).
         length_slack: a segment may grow to this times its initial length.
         confidence_residual: mean robust residual (per pixel and channel) at which a part's
             confidence falls to ``1/e``.

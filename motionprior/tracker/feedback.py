@@ -41,12 +41,40 @@ class Forecast:
     part_depth: torch.Tensor
 
 
+def snippet_slots(num_frames: int, length: int, fps: float, prior_fps: float) -> tuple[np.ndarray, np.ndarray]:
+    """Where the last ``num_frames`` frames of a video at ``fps`` go in a snippet of ``length``
+    frames at ``prior_fps`` whose last frame is the next video frame: ``(slots, back)``, the
+    snippet frames filled and, for each, how many frames back from the newest (1 = newest) its
+    video frame is. Each video frame goes to the nearest slot of its time, and each slot takes
+    the nearest frame; slots without one stay missing.
+
+    Example:
+        >>> snippet_slots(10, 11, 60.0, 30.0)                  # 60 fps: every other frame
+        (array([5, 6, 7, 8, 9]), array([10,  8,  6,  4,  2]))
+        >>> snippet_slots(10, 11, 15.0, 30.0)[0]               # 15 fps: every other slot
+        array([0, 2, 4, 6, 8])
+    """
+    ratio = prior_fps / fps                                            # slots per video frame
+    if ratio < 1:  # faster video: the nearest frame for each slot
+        back = np.rint((length - 1 - np.arange(length - 1)) / ratio).astype(int)
+        slots = np.arange(length - 1)
+        ok = (back >= 1) & (back <= num_frames)
+        return slots[ok], back[ok]
+    back = np.arange(1, num_frames + 1)
+    slots = length - 1 - np.rint(back * ratio).astype(int)
+    ok = slots >= 0
+    return slots[ok][::-1], back[ok][::-1]
+
+
 def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: float = 0.2,
-             min_frames: int = 5) -> Forecast | None:
+             min_frames: int = 5, fps: float | None = None) -> Forecast | None:
     """Predict the frame after ``points (n, J, 2)`` pixels with ``confidence (n, J)``.
 
     Returns ``None`` when too little is known: fewer than ``min_frames`` frames (from two or
-    three frames the prediction is often worse than none), or too few confident points.
+    three frames the prediction is often worse than none), or too few confident points. With
+    ``fps`` another rate than the prior's, the frames are placed at their times in a snippet
+    of the prior's rate (:func:`snippet_slots`), and ``min_frames`` counts frames of the prior's
+    rate.
 
     Example:
         >>> import numpy as np                                               # doctest: +SKIP
@@ -55,19 +83,28 @@ def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: 
         torch.Size([20, 2])
     """
     L = prior.layout.length
-    n = min(len(points), L - 1)
-    if n < max(2, min_frames):
-        return None
+    prior_fps = float(prior.layout.fps)
     # the frames seen end the snippet and the predicted frame is its last: with fewer than L - 1
     # frames, missing ones go first, never between them and the prediction, so the predicted
     # frame is never the snippet's middle one, whose pelvis the canonical frame pins (its std
     # would then leave out where the body has moved to)
+    if fps is None or abs(fps - prior_fps) <= 1e-3 * prior_fps:
+        n = min(len(points), L - 1)
+        if n < max(2, min_frames):
+            return None
+        slots, back = np.arange(L - 1 - n, L - 1), np.arange(n, 0, -1)
+    else:
+        if len(points) * prior_fps / fps < max(2, min_frames):
+            return None
+        slots, back = snippet_slots(len(points), L, fps, prior_fps)
+        if len(slots) < 2:
+            return None
     pts = np.full((L, NUM_JOINTS, 2), np.nan)
-    pts[L - 1 - n:L - 1] = points[-n:]
+    pts[slots] = points[len(points) - back]
     conf = np.zeros((L, NUM_JOINTS))
     # a mask, not the lift's outlier priors: with those the JHMDB track got worse (median error
     # 7.6 -> 8.0 % of body height), see docs/evaluation-notes.md
-    conf[L - 1 - n:L - 1] = (confidence[-n:] >= min_confidence).astype(float)
+    conf[slots] = (confidence[len(confidence) - back] >= min_confidence).astype(float)
     if (conf > 0).sum() < 6:
         return None
     res = reconstruct(pts, prior, confidence=conf, **_FORECAST)

@@ -122,6 +122,11 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
     bank.add(first.appearance, first.support)
     fits = [first]
     depths = [orders[order]]
+    rate = float(fps or video_fps or 30.0)
+    # the forecast conditions on feedback_history frames of the prior's rate, in the video's time
+    history = cfg.feedback_history
+    if prior is not None:
+        history = max(2, round(cfg.feedback_history * rate / float(prior.layout.fps)))
     confs = [torch.where(torch.as_tensor(np.array(pose.given)), 1.0, 0.5).to(torch.float32)]
     for t in range(pose.frame + 1, T):
         pyr = image_pyramid(frames[t], levels)
@@ -137,9 +142,9 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
             preds.append(seen)
         depth = None
         if prior is not None and cfg.feedback_weight > 0 and (t - pose.frame) % cfg.feedback_every == 0:
-            hist = np.stack([f.points.numpy() for f in fits[-cfg.feedback_history:]])
-            hc = np.stack([c.numpy() for c in confs[-cfg.feedback_history:]])
-            fc = forecast(prior, hist, hc)
+            hist = np.stack([f.points.numpy() for f in fits[-history:]])
+            hc = np.stack([c.numpy() for c in confs[-history:]])
+            fc = forecast(prior, hist, hc, fps=rate)
             if fc is not None:
                 preds.append(Prediction(fc.points.float(), torch.sqrt(fc.sigma.float() ** 2 + cfg.feedback_sigma ** 2),
                                         cfg.feedback_weight, cfg.feedback_robust or None))
@@ -166,7 +171,7 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
         points=stack([f.points for f in fits]).astype(np.float32), confidence=stack(confs).astype(np.float32),
         params=stack([f.params for f in fits]), part_visibility=stack([f.visibility for f in fits]),
         part_residual=stack([f.residual for f in fits]), part_depth=stack(depths),
-        frames=np.arange(pose.frame, T), image_size=(H, W), fps=float(fps or video_fps or 30.0), constants=const,
+        frames=np.arange(pose.frame, T), image_size=(H, W), fps=rate, constants=const,
         config=cfg, seconds=time.perf_counter() - t0)
 
 

@@ -150,6 +150,20 @@ def test_a_forecast_from_fewer_frames_is_less_sure_of_the_pelvis(walk_prior):
         assert err < 3 * float(few.sigma[0]) + 1.0, (seed, err, float(few.sigma[0]))
 
 
+def test_a_sixty_fps_forecast_reads_the_frames_at_their_times(walk_prior):
+    """At 60 fps the last 20 frames cover the prior's 10; fed as if at 30 fps, the snippet
+    would show the walk at half speed and the next frame would be predicted too far ahead."""
+    prior = walk_prior
+    walk = generate_motion("walk", rng=np.random.default_rng(21), num_frames=30)
+    v = render_video(walk.resample(60.0), image_size=(240, 240), body_height_px=180, theta=0.5)
+    t = 40
+    at_rate = forecast(prior, v.points2d[:t], np.ones((t, 20)), fps=60.0)
+    as_if_30 = forecast(prior, v.points2d[t - 10:t], np.ones((10, 20)))
+    err = lambda fc: float(np.linalg.norm(fc.points.numpy() - v.points2d[t], axis=-1).mean())
+    assert err(at_rate) < 0.85 * err(as_if_30), (err(at_rate), err(as_if_30))
+    assert forecast(prior, v.points2d[:8], np.ones((8, 20)), fps=60.0) is None  # 4 frames' time: too little
+
+
 def test_bad_input_gets_clear_errors(tmp_path):
     frames, p0, _ = _still_video(_pose(), frames=2)
     with pytest.raises(MotionPriorError, match="no such file"):
