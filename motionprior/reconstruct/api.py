@@ -83,6 +83,12 @@ def window_starts(num_frames: int, length: int, stride: int) -> torch.Tensor:
     return torch.tensor(starts)
 
 
+def windowed(x: torch.Tensor, starts: torch.Tensor, length: int) -> torch.Tensor:
+    """Per-frame values ``(T, J, ...)`` as windows ``(N, L*J, ...)`` starting at ``starts (N,)``."""
+    idx = starts[:, None] + torch.arange(length)[None]                  # (N, L)
+    return x[idx].reshape(len(starts), -1, *x.shape[2:])
+
+
 def cut_windows(points: torch.Tensor, mask: torch.Tensor, length: int, stride: int):
     """Cut ``(T, J, 2)`` points and their ``(T, J)`` mask into overlapping windows.
 
@@ -90,9 +96,7 @@ def cut_windows(points: torch.Tensor, mask: torch.Tensor, length: int, stride: i
         ``(starts (N,), y (N, L*J, 2), mask (N, L*J))``; missing points of ``y`` are 0.
     """
     starts = window_starts(points.shape[0], length, stride)
-    idx = starts[:, None] + torch.arange(length)[None]                  # (N, L)
-    m = mask[idx].reshape(len(starts), -1)
-    y = points[idx].reshape(len(starts), -1, 2)
+    m, y = windowed(mask, starts, length), windowed(points, starts, length)
     return starts, torch.where(m[..., None], y, torch.zeros_like(y)), m
 
 
@@ -169,8 +173,7 @@ def _lift(pts: torch.Tensor, mask: torch.Tensor, conf: torch.Tensor | None, prio
     w0 = None if screened is mask else cut_windows(pts, screened, L, cfg.stride)[2]
     rate = None if conf is None else outlier_priors(conf, cfg)
     if rate is not None:
-        idx = starts[:, None] + torch.arange(L)[None]
-        rate = rate[idx].reshape(len(starts), -1)
+        rate = windowed(rate, starts, L)
     hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom, st=st, weights0=w0, outlier_prior=rate)
     N, H = hyp.theta.shape
     ar = torch.arange(N)

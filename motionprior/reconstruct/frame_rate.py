@@ -42,10 +42,10 @@ def resample_points(points: torch.Tensor, mask: torch.Tensor, confidence: torch.
         ([0.0, 1.0, 2.0, 3.0, 4.0], True)
     """
     T = points.shape[0]
-    n_out = int((T - 1) * fps_out / fps_in + 1e-6) + 1
-    i0, w = _positions(torch.arange(n_out, dtype=torch.float64) * (fps_in / fps_out), T)
     if T == 1:
         return points.clone(), mask.clone(), None if confidence is None else confidence.clone()
+    n_out = int((T - 1) * fps_out / fps_in + 1e-6) + 1
+    i0, w = _positions(torch.arange(n_out, dtype=torch.float64) * (fps_in / fps_out), T)
     i1 = i0 + 1
     m0, m1 = mask[i0], mask[i1]
     w_ = w[:, None]
@@ -64,7 +64,8 @@ def resample_points(points: torch.Tensor, mask: torch.Tensor, confidence: torch.
 
 
 def input_slots(num_frames: int, fps_in: float, fps_out: float) -> torch.Tensor:
-    """``(T,)`` the nearest frame at ``fps_out >= fps_in`` of every input frame (all distinct)."""
+    """``(T,)`` the nearest frame at ``fps_out`` of every input frame (all distinct where
+    ``fps_out >= fps_in``)."""
     return (torch.arange(num_frames, dtype=torch.float64) * (fps_out / fps_in)).round().long()
 
 
@@ -96,9 +97,9 @@ def slot_points(points: torch.Tensor, mask: torch.Tensor, confidence: torch.Tens
 def resample_frames(x: torch.Tensor, fps_in: float, fps_out: float, n_out: int) -> torch.Tensor:
     """Per-frame values ``(T, ...)`` at ``fps_in`` -> ``(n_out, ...)`` at ``fps_out``, linear
     in time (the last value is held past the input's end)."""
-    i0, w = _positions(torch.arange(n_out, dtype=torch.float64) * (fps_in / fps_out), x.shape[0])
     if x.shape[0] == 1:
         return x.expand(n_out, *x.shape[1:]).clone()
+    i0, w = _positions(torch.arange(n_out, dtype=torch.float64) * (fps_in / fps_out), x.shape[0])
     w = w.reshape(-1, *([1] * (x.dim() - 1))).to(x.dtype)
     return (1 - w) * x[i0] + w * x[i0 + 1]
 
@@ -111,8 +112,7 @@ def to_input_rate(res: Reconstruction, num_frames: int, fps: float) -> Reconstru
     at = lambda t: resample_frames(t, prior_fps, fps, num_frames)
     contacts = None
     if res.contacts is not None:
-        near = (torch.arange(num_frames, dtype=torch.float64) * (prior_fps / fps)).round().long()
-        contacts = res.contacts[near.clamp(0, res.contacts.shape[0] - 1)]
+        contacts = res.contacts[input_slots(num_frames, fps, prior_fps).clamp(0, res.contacts.shape[0] - 1)]
     starts = (res.window_starts.double() * (fps / prior_fps)).round().long()
     return replace(res, joints3d=at(res.joints3d), joint_std=at(res.joint_std), inlier_prob=at(res.inlier_prob),
                    contacts=contacts, window_starts=starts, fps=float(fps))

@@ -34,7 +34,7 @@ def point_log_likelihood(resid: torch.Tensor, sigma: float, outlier_rate: float 
     sq = (resid * resid).sum(-1)
     var = sigma ** 2 if extra_var is None else sigma ** 2 + extra_var
     log_in = -0.5 * sq / var - torch.log(2 * math.pi * torch.as_tensor(var, dtype=sq.dtype))
-    if outlier_std is None or not bool(torch.as_tensor(outlier_rate).gt(0).any()):
+    if outlier_std is None or (not torch.is_tensor(outlier_rate) and outlier_rate <= 0):
         return log_in, torch.ones_like(log_in)
     so = outlier_std[..., None]
     log_out = -0.5 * sq / so ** 2 - torch.log(2 * math.pi * so ** 2)

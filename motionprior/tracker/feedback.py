@@ -71,8 +71,8 @@ def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: 
     """Predict the frame after ``points (n, J, 2)`` pixels with ``confidence (n, J)``.
 
     Returns ``None`` when too little is known: fewer than ``min_frames`` frames (from two or
-    three frames the prediction is often worse than none), or too few confident points. With
-    ``fps`` another rate than the prior's, the frames are placed at their times in a snippet
+    three frames the prediction is often worse than none), or too few confident points. The
+    frames, at ``fps`` (the prior's rate when ``None``), are placed at their times in a snippet
     of the prior's rate (:func:`snippet_slots`), and ``min_frames`` counts frames of the prior's
     rate.
 
@@ -88,17 +88,12 @@ def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: 
     # frames, missing ones go first, never between them and the prediction, so the predicted
     # frame is never the snippet's middle one, whose pelvis the canonical frame pins (its std
     # would then leave out where the body has moved to)
-    if fps is None or abs(fps - prior_fps) <= 1e-3 * prior_fps:
-        n = min(len(points), L - 1)
-        if n < max(2, min_frames):
-            return None
-        slots, back = np.arange(L - 1 - n, L - 1), np.arange(n, 0, -1)
-    else:
-        if len(points) * prior_fps / fps < max(2, min_frames):
-            return None
-        slots, back = snippet_slots(len(points), L, fps, prior_fps)
-        if len(slots) < 2:
-            return None
+    fps = prior_fps if fps is None else float(fps)
+    if min(len(points) * prior_fps / fps, L - 1) < max(2, min_frames):
+        return None
+    slots, back = snippet_slots(len(points), L, fps, prior_fps)  # at the prior's rate: the last L - 1
+    if len(slots) < 2:
+        return None
     pts = np.full((L, NUM_JOINTS, 2), np.nan)
     pts[slots] = points[len(points) - back]
     conf = np.zeros((L, NUM_JOINTS))
