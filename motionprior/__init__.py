@@ -12,14 +12,15 @@ from .reconstruct import Reconstruction, ReconstructConfig, reconstruct
 from .skeleton import BONES, JOINT_NAMES, LR_SWAP, PARENTS, RIGID_BONES
 from .snippets import SnippetLayout, make_snippets, mirror_snippets, snippets_from_motions
 from .tracker import Track, TrackerConfig, track
-from .pipeline import VideoReconstruction, reconstruct_video
+from .io.keypoint_formats import load_keypoints
+from .pipeline import KeypointsReconstruction, VideoReconstruction, lift_keypoints, reconstruct_video
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "BONES", "CheckpointError", "DEFAULT_FPS", "JOINT_NAMES", "LR_SWAP", "Motion",
+    "BONES", "CheckpointError", "DEFAULT_FPS", "JOINT_NAMES", "KeypointsReconstruction", "LR_SWAP", "Motion",
     "MotionFormatError", "MotionPriorError", "PARENTS", "PriorConfig", "RIGID_BONES",
     "Reconstruction", "ReconstructConfig", "RigError", "SnippetLayout", "SnippetPrior",
-    "Track", "TrackerConfig", "VideoReconstruction", "load_motion", "make_snippets", "mirror_snippets", "reconstruct",
+    "Track", "TrackerConfig", "VideoReconstruction", "lift_keypoints", "load_keypoints", "load_motion", "make_snippets", "mirror_snippets", "reconstruct",
     "reconstruct_video", "snippets_from_motions", "track",
 ]

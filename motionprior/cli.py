@@ -1,4 +1,4 @@
-"""The ``motionprior`` command: ``reconstruct``, ``demo``, ``fit-prior``, ``track``, ``detect``, ``make-init``.
+"""The ``motionprior`` command: ``reconstruct``, ``lift``, ``demo``, ``fit-prior``, ``track``, ``detect``, ``make-init``.
 
 Every command has ``--help``. Bad input prints ``error: ...`` naming the file and the problem
 and exits with status 2; nothing is left half-written.
@@ -39,9 +39,9 @@ def _detections(args, frames):
         return None
     from dataclasses import replace
 
-    from .io.keypoints2d import load_keypoints_json
+    from .io.keypoint_formats import load_keypoints
 
-    kp = load_keypoints_json(_exists(args.detections, "detections file"))
+    kp = load_keypoints(_exists(args.detections, "detections file"))
     if args.max_frames is not None and kp.num_frames > len(frames):
         kp = replace(kp, points=kp.points[: len(frames)], confidence=kp.confidence[: len(frames)])
     return kp
@@ -71,6 +71,36 @@ def cmd_reconstruct(args) -> None:
     print(f"tracked {res.track.num_frames} frames in {res.seconds[0]:.1f} s, reconstructed in {res.seconds[1]:.1f} s; "
           f"mean 2D confidence {res.diagnostics.confidence.mean():.2f}, reprojection "
           f"{float(res.diagnostics.reprojection_px.mean()):.1f} px")
+    for name, p in paths.items():
+        print(f"  {name:<12} {p}")
+
+
+def cmd_lift(args) -> None:
+    from .io.keypoint_formats import load_keypoints
+    from .outputs import check_writable, make_output_folder, write_motion
+    from .pipeline import lift_keypoints
+    from .prior import SnippetPrior
+    from .viz.skeleton3d import save_figure, summary_figure
+
+    source = _exists(args.keypoints, "keypoints")
+    prior = SnippetPrior.load(_exists(args.prior, "prior"))
+    out = check_writable(args.out)
+    kp = load_keypoints(source, fps=args.fps, first_image_id=args.first_image_id)
+    if kp.fps is None and not args.quiet:
+        print(f"{source} does not state its frame rate; lifting at the prior's {prior.layout.fps:g} frames/s (--fps)")
+    lift = lift_keypoints(kp, prior, solver=_options(args.solver, "--solver"), min_confidence=args.min_confidence)
+    res, d = lift.reconstruction, lift.diagnostics
+    fig = summary_figure(res.joints3d.double().numpy(), res.joint_std.numpy(), kp.points, kp.confidence, lift.fps)
+    out = make_output_folder(out)
+    paths = write_motion(out, res, lift.fps, confidence=d.confidence, reprojection_px=d.reprojection_px,
+                         joint_std_mm=d.joint_std_mm, inlier=d.inlier)
+    save_figure(fig, out / "summary.png")
+    paths["summary"] = out / "summary.png"
+    used = kp.confidence >= args.min_confidence
+    inlier = float(res.inlier_prob.numpy()[used].mean()) if used.any() else float("nan")
+    print(f"lifted {kp.num_frames} frames ({int(used.any(1).sum())} with a point at confidence >= "
+          f"{args.min_confidence:g}) at {lift.fps:g} frames/s in {lift.seconds:.1f} s; mean inlier probability of "
+          f"the points used {inlier:.2f}")
     for name, p in paths.items():
         print(f"  {name:<12} {p}")
 
@@ -207,8 +237,8 @@ def _video_options(p, tracker_help: str = "tracker options (TrackerConfig)") -> 
     p.add_argument("--max-frames", type=int, default=None, help="stop after this many frames")
     p.add_argument("--tracker", nargs="*", default=[], metavar="KEY=VALUE", help=tracker_help)
     p.add_argument("--detections", default=None, metavar="FILE",
-                   help="2D detections of every frame for the tracker to favour: MediaPipe Pose JSON, or "
-                        "detections.json of `motionprior detect`")
+                   help="2D detections of every frame for the tracker to favour: MediaPipe Pose JSON, "
+                        "detections.json of `motionprior detect`, COCO keypoints JSON or an OpenPose folder")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
@@ -229,6 +259,22 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--tensorboard", default=None, metavar="DIR",
                    help="also log per-frame and per-snippet scalars, components and images to DIR")
     r.set_defaults(run=cmd_reconstruct)
+    li = sub.add_parser("lift", help="2D keypoints (COCO, OpenPose, MediaPipe, motionprior) -> 3D motion and BVH",
+                        description="Lift a 2D detector's keypoints to 3D without tracking; write motion3d.npz, "
+                                    "motion3d.json, motion.bvh and summary.png to --out.")
+    li.add_argument("keypoints", help="motionprior detections.json / track.json, MediaPipe Pose JSON, COCO keypoints "
+                                      "JSON (results or annotations), or an OpenPose folder of *_keypoints.json")
+    li.add_argument("--prior", required=True, help="a SnippetPrior checkpoint (motionprior fit-prior)")
+    li.add_argument("--out", required=True, help="output folder")
+    li.add_argument("--fps", type=float, default=None,
+                    help="the keypoints' frame rate, for files that do not state it (default: the prior's)")
+    li.add_argument("--min-confidence", type=float, default=0.2,
+                    help="points below this count as missing (default 0.2)")
+    li.add_argument("--first-image-id", type=int, default=None,
+                    help="COCO files: the image id of frame 0 (default: the smallest id in the file)")
+    li.add_argument("--solver", nargs="*", default=[], metavar="KEY=VALUE", help="reconstruction options (ReconstructConfig)")
+    li.add_argument("--quiet", action="store_true")
+    li.set_defaults(run=cmd_lift)
     d = sub.add_parser("demo", help="the whole system on a held-out motion (built-in data; data=cmu for CMU)",
                        description="Generate motions, fit a prior, render a held-out motion, track it from its "
                                    "true frame-1 points, reconstruct it, print the errors and write every output. "

@@ -1,4 +1,5 @@
-"""Writing a video reconstruction to a folder: arrays, JSON, BVH, videos and a summary plot.
+"""Writing a video reconstruction to a folder: arrays, JSON, BVH, videos and a summary plot
+(:func:`write_outputs`; :func:`write_motion` writes the 3D files alone, as ``motionprior lift`` does).
 
 Everything is computed first and each file is written atomically, so a failure leaves no
 half-written file behind.
@@ -92,35 +93,18 @@ def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views
     Returns:
         ``{name: path}`` of the files written.
     """
-    from .io.bvh_export import rigid_joints, write_bvh
     from .viz.skeleton3d import save_figure, summary_figure
 
     out = make_output_folder(out)
-    tr, res = result.track, result.reconstruction
+    tr, d = result.track, result.diagnostics
     raw = np.asarray(result.joints3d, dtype=np.float64)
-    rigid = rigid_joints(raw)  # bone lengths do not depend on the frame
-    world = camera_to_world(rigid, res.config.pitch, res.config.roll)
-    d = result.diagnostics
-    arrays = dict(joints3d=rigid.astype(np.float32), joints3d_raw=raw.astype(np.float32),
-                  joint_std=np.asarray(result.joint_std, np.float32),
-                  joints_world=world.astype(np.float32), frames=result.frames,
-                  theta=res.theta.numpy(), scale=res.scale.numpy(), translation=res.translation.numpy(),
-                  window_starts=res.window_starts.numpy(), component=res.component.numpy(),
-                  snippet_log_posterior=res.snippet_log_posterior.numpy(),
-                  confidence=d.confidence, reprojection_px=d.reprojection_px, joint_std_mm=d.joint_std_mm,
-                  inlier=d.inlier, fps=np.array(fps), joint_names=np.array(JOINT_NAMES))
-    doc = {"joint_names": list(JOINT_NAMES), "units": "metres", "frame": "camera: x right, y down, z away",
-           "fps": fps, "frames": [{"frame": int(f), "joints3d": np.round(j, 5).tolist(),
-                                   "std": np.round(s, 5).tolist()}
-                                  for f, j, s in zip(result.frames, rigid, np.asarray(result.joint_std))]}
     if views:
         rendered = rendered or render_views(result, frames)
         fig = summary_figure(raw, np.asarray(result.joint_std), tr.points, tr.confidence, fps)
-    paths = {"track_npz": tr.save(out / "track.npz"), "track_json": tr.save(out / "track.json"),
-             "motion_npz": atomic_write(out / "motion3d.npz", lambda t: np.savez_compressed(t, **arrays), suffix=".npz"),
-             "motion_json": atomic_write_json(out / "motion3d.json", doc)}
-    write_bvh(out / "motion.bvh", world, fps)
-    paths["bvh"] = out / "motion.bvh"
+    paths = {"track_npz": tr.save(out / "track.npz"), "track_json": tr.save(out / "track.json")}
+    paths.update(write_motion(out, result.reconstruction, fps, raw, result.joint_std, result.frames,
+                              confidence=d.confidence, reprojection_px=d.reprojection_px,
+                              joint_std_mm=d.joint_std_mm, inlier=d.inlier))
     if views:
         from .io.video import write_video
 
@@ -129,6 +113,45 @@ def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views
         save_figure(fig, out / "summary.png")
         paths["summary"] = out / "summary.png"
         paths["preview"] = write_preview(out / "preview.jpg", rendered["overlay"], rendered["turntable"])
+    return paths
+
+
+def write_motion(out: Path, res, fps: float, joints3d=None, joint_std=None, frames=None,
+                 **diagnostics: np.ndarray) -> dict[str, Path]:
+    """Write a reconstruction's ``motion3d.npz``, ``motion3d.json`` and ``motion.bvh`` to the
+    folder ``out``, each atomically.
+
+    Args:
+        res: the :class:`~motionprior.reconstruct.Reconstruction`.
+        fps: the frame rate written to the files.
+        joints3d: ``(T, J, 3)`` metres, camera frame (default ``res.joints3d``); joint_std
+            ``(T, J)`` metres (default ``res.joint_std``); frames ``(T,)`` the frame of every
+            row (default ``0 .. T - 1``).
+        diagnostics: more ``(T,)`` arrays for the ``.npz`` (per-frame confidence, ...).
+
+    Returns:
+        ``{"motion_npz", "motion_json", "bvh"}`` paths.
+    """
+    from .io.bvh_export import rigid_joints, write_bvh
+
+    raw = np.asarray(res.joints3d if joints3d is None else joints3d, dtype=np.float64)
+    std = np.asarray(res.joint_std if joint_std is None else joint_std, dtype=np.float32)
+    frames = np.arange(len(raw)) if frames is None else np.asarray(frames)
+    rigid = rigid_joints(raw)  # bone lengths do not depend on the frame
+    world = camera_to_world(rigid, res.config.pitch, res.config.roll)
+    arrays = dict(joints3d=rigid.astype(np.float32), joints3d_raw=raw.astype(np.float32), joint_std=std,
+                  joints_world=world.astype(np.float32), frames=frames,
+                  theta=res.theta.numpy(), scale=res.scale.numpy(), translation=res.translation.numpy(),
+                  window_starts=res.window_starts.numpy(), component=res.component.numpy(),
+                  snippet_log_posterior=res.snippet_log_posterior.numpy(), **diagnostics,
+                  fps=np.array(fps), joint_names=np.array(JOINT_NAMES))
+    doc = {"joint_names": list(JOINT_NAMES), "units": "metres", "frame": "camera: x right, y down, z away",
+           "fps": fps, "frames": [{"frame": int(f), "joints3d": np.round(j, 5).tolist(),
+                                   "std": np.round(s, 5).tolist()} for f, j, s in zip(frames, rigid, std)]}
+    paths = {"motion_npz": atomic_write(out / "motion3d.npz", lambda t: np.savez_compressed(t, **arrays), suffix=".npz"),
+             "motion_json": atomic_write_json(out / "motion3d.json", doc)}
+    write_bvh(out / "motion.bvh", world, fps)
+    paths["bvh"] = out / "motion.bvh"
     return paths
 
 

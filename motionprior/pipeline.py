@@ -9,10 +9,12 @@ a priori in proportion to their confidence).
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
+from .io.keypoints2d import Keypoints2D
 from .reconstruct import Reconstruction, ReconstructConfig, reconstruct
 from .tracker import Track, TrackerConfig, track
 
@@ -80,6 +82,88 @@ def track_sigma(points: np.ndarray, share: float = 0.01, floor: float = 2.0) -> 
     return float(max(floor, share * height))
 
 
+def _lift_points(points: np.ndarray, confidence: np.ndarray, prior, solver, min_confidence: float,
+                 fps: float | None) -> tuple[Reconstruction, FrameDiagnostics]:
+    """:func:`reconstruct` of 2D points with their confidence (under ``min_confidence``:
+    missing), the inlier noise from the body's size unless ``solver`` sets it."""
+    if isinstance(solver, ReconstructConfig):
+        rcfg = solver
+    else:
+        opts = dict(solver or {})
+        opts.setdefault("sigma", track_sigma(points))
+        rcfg = ReconstructConfig(**opts)
+    conf = np.where(confidence >= min_confidence, confidence, 0.0)
+    if (conf > 0).sum() == 0:
+        conf = np.ones_like(confidence)  # every point unsure: still lift what was found, as plain points
+    res = reconstruct(points, prior, confidence=conf, config=rcfg, fps=fps)
+    pts = np.where((conf > 0)[..., None], points, np.nan)
+    rep = reprojection(res, pts)
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # frames without a point: NaN
+        diag = FrameDiagnostics(
+            confidence=np.asarray(confidence).mean(1), reprojection_px=np.nanmean(np.where(conf > 0, rep, np.nan), 1),
+            joint_std_mm=1000 * res.joint_std.mean(1).numpy(), inlier=res.inlier_prob.mean(1).numpy())
+    return res, diag
+
+
+@dataclass
+class KeypointsReconstruction:
+    """The result of :func:`lift_keypoints`. ``T`` frames, ``J = 20``.
+
+    Attributes:
+        keypoints: the 2D points lifted (:class:`~motionprior.io.keypoints2d.Keypoints2D`).
+        reconstruction: the :class:`~motionprior.reconstruct.Reconstruction`, ``joints3d``
+            ``(T, J, 3)`` metres in the camera frame.
+        diagnostics: :class:`FrameDiagnostics` per frame.
+        fps: the frame rate the points were lifted at.
+        seconds: the time the lift took.
+    """
+
+    keypoints: Keypoints2D
+    reconstruction: Reconstruction
+    diagnostics: FrameDiagnostics
+    fps: float
+    seconds: float
+
+
+def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = None, min_confidence: float = 0.2,
+                   fps: float | None = None, image_size: tuple[int, int] | None = None) -> KeypointsReconstruction:
+    """Lift a 2D detector's keypoints to 3D (no tracking): any file :func:`~motionprior.io.
+    keypoint_formats.load_keypoints` reads (motionprior, MediaPipe, COCO, OpenPose) or a
+    :class:`~motionprior.io.keypoints2d.Keypoints2D`.
+
+    Args:
+        keypoints: a path or a :class:`~motionprior.io.keypoints2d.Keypoints2D`.
+        prior: a :class:`~motionprior.SnippetPrior`.
+        solver: options of :func:`~motionprior.reconstruct` (a config or a dict of fields);
+            unless it sets ``sigma``, the inlier noise is 1 % of the body's image height
+            (:func:`track_sigma`), as for a track.
+        min_confidence: points less confident than this count as missing; the others are
+            inliers a priori in proportion to their confidence.
+        fps: the points' frame rate where the file does not state it (default: the prior's).
+        image_size: ``(height, width)`` where the file does not state it (for the record only).
+
+    Returns:
+        :class:`KeypointsReconstruction`.
+
+    Example:
+        >>> import motionprior as mp                                            # doctest: +SKIP
+        >>> out = mp.lift_keypoints("clip_keypoints/", mp.SnippetPrior.load("prior.pt"), fps=25)  # doctest: +SKIP
+        >>> out.reconstruction.save_bvh("clip.bvh")                             # doctest: +SKIP
+    """
+    from .errors import MotionPriorError
+    from .io.keypoint_formats import load_keypoints
+
+    kp = keypoints if isinstance(keypoints, Keypoints2D) else load_keypoints(keypoints, image_size, fps)
+    if not (isinstance(min_confidence, (int, float)) and 0.0 <= min_confidence <= 1.0):
+        raise MotionPriorError(f"lift_keypoints: min_confidence must be in [0, 1]; got {min_confidence!r}")
+    rate = float(kp.fps or fps or prior.layout.fps)
+    t0 = time.perf_counter()
+    res, diag = _lift_points(np.asarray(kp.points, dtype=np.float64), np.asarray(kp.confidence, dtype=np.float64),
+                             prior, solver, min_confidence, rate)
+    return KeypointsReconstruction(kp, res, diag, rate, time.perf_counter() - t0)
+
+
 def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None = None,
                       solver: ReconstructConfig | dict | None = None, feedback: bool = True,
                       min_confidence: float = 0.05, progress: bool = False,
@@ -116,23 +200,9 @@ def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None =
     tr = track(video, init, prior=prior if feedback else None, config=tcfg, progress=progress, fps=fps,
                detections=detections)
     t1 = time.perf_counter()
-    if isinstance(solver, ReconstructConfig):
-        rcfg = solver
-    else:
-        opts = dict(solver or {})
-        opts.setdefault("sigma", track_sigma(tr.points))
-        rcfg = ReconstructConfig(**opts)
-    conf = np.where(tr.confidence >= min_confidence, tr.confidence, 0.0)
-    if (conf > 0).sum() == 0:
-        conf = np.ones_like(tr.confidence)  # every point unsure: still lift what was tracked, as plain points
     if progress:
         print(f"reconstruct: lifting {tr.num_frames} frames", flush=True)
-    res = reconstruct(tr.points, prior, confidence=conf, config=rcfg, fps=tr.fps)  # at the prior's rate, and back
+    res, diag = _lift_points(tr.points, tr.confidence, prior, solver, min_confidence, tr.fps)  # at the prior's rate, and back
     t2 = time.perf_counter()
-    pts = np.where((conf > 0)[..., None], tr.points, np.nan)
-    rep = reprojection(res, pts)
-    diag = FrameDiagnostics(
-        confidence=tr.confidence.mean(1), reprojection_px=np.nanmean(np.where(conf > 0, rep, np.nan), 1),
-        joint_std_mm=1000 * res.joint_std.mean(1).numpy(), inlier=res.inlier_prob.mean(1).numpy())
     return VideoReconstruction(tr, res, res.joints3d.numpy(), res.joint_std.numpy(), tr.frames, diag,
                                (t1 - t0, t2 - t1))

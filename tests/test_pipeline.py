@@ -133,7 +133,7 @@ def test_cli_track_favours_detections(clip, tmp_path, capsys):
 
 
 def test_cli_help_for_every_command(capsys):
-    for cmd in ("reconstruct", "demo", "track", "detect", "make-init"):
+    for cmd in ("reconstruct", "lift", "demo", "track", "detect", "make-init"):
         with pytest.raises(SystemExit) as e:
             cli([cmd, "--help"])
         assert e.value.code == 0
@@ -163,3 +163,71 @@ def test_track_sigma_scales_with_the_body_in_pixels():
     assert track_sigma(pose / 10) == 2.0             # never below the floor
     pose[0] = np.nan
     assert track_sigma(pose) == pytest.approx(6.0)
+
+
+def _coco_results(points2d: np.ndarray, score: float = 0.9) -> list[dict]:
+    """A COCO-17 results list made from body points ``(T, 20, 2)``: both ears at the head point."""
+    from motionprior.io.keypoint_formats import COCO_KEYPOINTS
+
+    J = {n: i for i, n in enumerate(mp.JOINT_NAMES)}
+    src = [J["head"] if n in ("nose", "left_eye", "right_eye", "left_ear", "right_ear")
+           else J[{"left": "l", "right": "r"}[n.split("_")[0]] + "_" + n.split("_", 1)[1]] for n in COCO_KEYPOINTS]
+    rows = []
+    for t, p in enumerate(points2d):
+        kp = np.concatenate([p[src], np.full((17, 1), score)], 1)
+        rows.append({"image_id": t, "category_id": 1, "keypoints": kp.reshape(-1).tolist(), "score": score})
+    return rows
+
+
+def test_lift_keypoints_reads_coco_and_drops_unsure_points(prior, clip, tmp_path):
+    m, vid = clip
+    rows = _coco_results(vid.points2d)
+    path = tmp_path / "coco.json"
+    path.write_text(json.dumps(rows))
+    out = mp.lift_keypoints(path, prior, fps=24.0, solver={"sigma": 2.0})
+    res = out.reconstruction
+    assert out.fps == 24.0 and res.joints3d.shape == (vid.num_frames, 20, 3)
+    truth = mp.camera.to_camera(torch.as_tensor(m.joints).double(), torch.tensor(0.8).double())
+    err = 1000 * float(mp.metrics.p_mpjpe(res.joints3d.double(), truth))
+    flat = truth.clone()
+    flat[..., 2] = 0
+    assert err < 0.8 * 1000 * float(mp.metrics.p_mpjpe(flat, truth)), err
+    assert np.nanmedian(out.diagnostics.reprojection_px) < 5.0
+    # garbage at a confidence under min_confidence changes nothing
+    knee = 13  # COCO's left_knee
+    for r in rows[3:7]:
+        r["keypoints"][3 * knee: 3 * knee + 3] = [5000.0, -900.0, 0.1]
+    path.write_text(json.dumps(rows))
+    bad = mp.lift_keypoints(path, prior, fps=24.0, solver={"sigma": 2.0})
+    for r in rows[3:7]:  # the same file with the knee missing there
+        r["keypoints"][3 * knee: 3 * knee + 3] = [0.0, 0.0, 0.0]
+    path.write_text(json.dumps(rows))
+    missing = mp.lift_keypoints(path, prior, fps=24.0, solver={"sigma": 2.0})
+    assert torch.allclose(bad.reconstruction.joints3d, missing.reconstruction.joints3d)
+    with pytest.raises(mp.MotionPriorError, match="min_confidence must be in"):
+        mp.lift_keypoints(path, prior, min_confidence=2)
+
+
+def test_cli_lift_writes_the_motion_and_refuses_bad_input(prior, clip, tmp_path, capsys):
+    _, vid = clip
+    coco = tmp_path / "coco.json"
+    coco.write_text(json.dumps(_coco_results(vid.points2d)))
+    ckpt = prior.save(tmp_path / "prior.pt")
+    out = tmp_path / "lift"
+    assert cli(["lift", str(coco), "--prior", str(ckpt), "--out", str(out), "--fps", "24", "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert f"lifted {vid.num_frames} frames" in printed and "at 24 frames/s" in printed
+    z = np.load(out / "motion3d.npz")
+    assert z["joints3d"].shape == (vid.num_frames, 20, 3) and z["inlier"].shape == (vid.num_frames,)
+    back = mp.load_motion(out / "motion.bvh", fps="native")
+    assert back.num_frames == vid.num_frames and back.fps == pytest.approx(24.0)
+    assert (out / "summary.png").stat().st_size > 0 and not list(out.glob(".*"))
+    assert cli(["lift", str(tmp_path / "none.json"), "--prior", str(ckpt), "--out", str(out), "--quiet"]) == 2
+    assert "none.json: no such file" in capsys.readouterr().err
+    track_file = tmp_path / "pts.json"
+    from motionprior.io.keypoints2d import points_json
+
+    track_file.write_text(json.dumps(points_json(vid.points2d, np.ones((vid.num_frames, 20)), range(vid.num_frames),
+                                                 (160, 200), 30.0)))
+    assert cli(["lift", str(track_file), "--prior", str(ckpt), "--out", str(out), "--fps", "24", "--quiet"]) == 2
+    assert "says 30 frames/s, but fps says 24" in capsys.readouterr().err

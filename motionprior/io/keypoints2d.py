@@ -77,9 +77,6 @@ MEDIAPIPE_LANDMARKS: tuple[str, ...] = (
     "right_hip", "left_knee", "right_knee", "left_ankle", "right_ankle", "left_heel",
     "right_heel", "left_foot_index", "right_foot_index",
 )
-_MP = {name: i for i, name in enumerate(MEDIAPIPE_LANDMARKS)}
-
-
 def _side_map(s: str, side: str) -> dict[str, tuple[tuple[str, float], ...]]:
     return {
         f"{s}_shoulder": ((f"{side}_shoulder", 1.0),),
@@ -105,15 +102,40 @@ MEDIAPIPE_TO_BODY: dict[str, tuple[tuple[str, float], ...]] = {
 MEDIAPIPE_TO_BODY = {name: MEDIAPIPE_TO_BODY[name] for name in JOINT_NAMES}  # JOINT_NAMES order
 
 
-def _mediapipe_weights() -> np.ndarray:
-    w = np.zeros((NUM_JOINTS, len(MEDIAPIPE_LANDMARKS)))
-    for name, terms in MEDIAPIPE_TO_BODY.items():
+def mapping_weights(mapping: dict[str, tuple[tuple[str, float], ...]], names: tuple[str, ...]) -> np.ndarray:
+    """``(20, L)`` weights of a detector's ``L`` keypoints ``names`` in each body point, from
+    ``mapping`` (body point -> ``((keypoint, weight), ...)``; a body point it leaves out, or
+    maps to ``()``, has no keypoint and comes out missing)."""
+    index = {n: i for i, n in enumerate(names)}
+    w = np.zeros((NUM_JOINTS, len(names)))
+    for name, terms in mapping.items():
         for lm, weight in terms:
-            w[JOINT_INDEX[name], _MP[lm]] = weight
+            w[JOINT_INDEX[name], index[lm]] = weight
     return w
 
 
-_MP_WEIGHTS = _mediapipe_weights()  # (20, 33)
+def landmarks_to_body(landmarks: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Body points of detector keypoints ``(T, L, 3)`` ``[u_px, v_px, confidence]`` (NaN where
+    undetected) under :func:`mapping_weights` ``(20, L)``.
+
+    Returns:
+        ``points`` ``(T, 20, 2)`` float32 pixels, NaN where any keypoint used is NaN or the body
+        point has none; ``confidence`` ``(T, 20)`` float32, the smallest confidence among the
+        keypoints used (clipped to ``[0, 1]``; 0 where the point is NaN).
+    """
+    xy = landmarks[..., :2]
+    vis = np.clip(landmarks[..., 2], 0.0, 1.0)
+    points = np.einsum("jl,tlc->tjc", weights, np.nan_to_num(xy))
+    used = weights > 0  # (20, L)
+    bad = np.isnan(landmarks).any(-1)  # (T, L)
+    missing = (bad[:, None, :] & used[None]).any(-1) | ~used.any(1)[None]  # (T, 20)
+    conf = np.where(used[None], np.nan_to_num(vis, nan=0.0)[:, None, :], np.inf).min(-1)
+    points[missing] = np.nan
+    conf[missing] = 0.0
+    return points.astype(np.float32), conf.astype(np.float32)
+
+
+_MP_WEIGHTS = mapping_weights(MEDIAPIPE_TO_BODY, MEDIAPIPE_LANDMARKS)  # (20, 33)
 
 #: JHMDB's 15 joints, in the order of ``pos_img`` / the YAML matrices' columns.
 JHMDB_JOINTS: tuple[str, ...] = (
@@ -138,8 +160,9 @@ class Keypoints2D:
         points: ``(T, 20, 2)`` float32 pixels ``(u, v)`` in :data:`JOINT_NAMES` order; NaN in
             frames where nothing was detected.
         confidence: ``(T, 20)`` float32 in ``[0, 1]``; 0 where nothing was detected.
-        width, height: the video's frame size in pixels.
-        fps: frames per second.
+        width, height: the video's frame size in pixels; ``None`` where the file does not say
+            (COCO and OpenPose keypoint files).
+        fps: frames per second; ``None`` where the file does not say.
         source: the file it came from.
         video: the video's file name, as the file states it (``None`` if it does not).
 
@@ -148,9 +171,9 @@ class Keypoints2D:
 
     points: np.ndarray
     confidence: np.ndarray
-    width: int
-    height: int
-    fps: float
+    width: int | None
+    height: int | None
+    fps: float | None
     source: str
     video: str | None = None
 
@@ -159,9 +182,10 @@ class Keypoints2D:
         return int(self.points.shape[0])
 
     @property
-    def image_size(self) -> tuple[int, int]:
-        """``(height, width)``, as :func:`motionprior.tracker.init.read_init` takes it."""
-        return (self.height, self.width)
+    def image_size(self) -> tuple[int, int] | None:
+        """``(height, width)``, as :func:`motionprior.tracker.init.read_init` takes it; ``None``
+        where unknown."""
+        return None if self.width is None or self.height is None else (self.height, self.width)
 
 
 def mediapipe_to_body(landmarks) -> tuple[np.ndarray, np.ndarray]:
@@ -183,17 +207,7 @@ def mediapipe_to_body(landmarks) -> tuple[np.ndarray, np.ndarray]:
         >>> points.shape, bool(np.isnan(points[0]).all()), conf[1].tolist() == [1.0] * 20
         ((2, 20, 2), True, True)
     """
-    lm = _as_landmark_array(landmarks)
-    xy = lm[..., :2]
-    vis = np.clip(lm[..., 2], 0.0, 1.0)
-    points = np.einsum("jl,tlc->tjc", _MP_WEIGHTS, np.nan_to_num(xy))
-    used = _MP_WEIGHTS > 0  # (20, 33)
-    bad = np.isnan(lm).any(-1)  # (T, 33)
-    missing = (bad[:, None, :] & used[None]).any(-1)  # (T, 20)
-    conf = np.where(used[None], np.nan_to_num(vis, nan=0.0)[:, None, :], np.inf).min(-1)
-    points[missing] = np.nan
-    conf[missing] = 0.0
-    return points.astype(np.float32), conf.astype(np.float32)
+    return landmarks_to_body(_as_landmark_array(landmarks), _MP_WEIGHTS)
 
 
 def _as_landmark_array(landmarks) -> np.ndarray:
@@ -219,7 +233,8 @@ def _as_landmark_array(landmarks) -> np.ndarray:
     return lm
 
 
-def _read_json(path: Path):
+def read_json(path: Path):
+    """A JSON file's content; a missing, non-JSON or non-UTF-8 file is a clear error."""
     if not path.is_file():
         raise MotionPriorError(f"{path}: no such file")
     try:
@@ -253,7 +268,7 @@ def load_mediapipe_json(path: str | os.PathLike) -> Keypoints2D:
         ((412, 20, 2), 1280, 720)
     """
     path = Path(path)
-    return _mediapipe_from_json(_read_json(path), path)
+    return _mediapipe_from_json(read_json(path), path)
 
 
 def _mediapipe_from_json(data, path: Path) -> Keypoints2D:
@@ -341,7 +356,7 @@ def load_points_json(path: str | os.PathLike) -> Keypoints2D:
         a :class:`Keypoints2D` with one row per video frame, up to the last listed one.
     """
     path = Path(path)
-    return _points_from_json(_read_json(path), path)
+    return _points_from_json(read_json(path), path)
 
 
 def _points_from_json(data, path: Path) -> Keypoints2D:
@@ -388,7 +403,7 @@ def load_keypoints_json(path: str | os.PathLike) -> Keypoints2D:
     """A 2D points file of either kind: MediaPipe Pose output (:func:`load_mediapipe_json`) or
     motionprior's own (:func:`load_points_json`), told apart by its ``joint_names`` key."""
     path = Path(path)
-    data = _read_json(path)
+    data = read_json(path)
     if isinstance(data, dict) and "joint_names" in data:
         return _points_from_json(data, path)
     return _mediapipe_from_json(data, path)

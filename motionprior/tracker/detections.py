@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from ..errors import MotionPriorError
-from ..io.keypoints2d import Keypoints2D, load_keypoints_json
+from ..io.keypoints2d import Keypoints2D
 from ..skeleton import NUM_JOINTS
 from .config import TrackerConfig
 from .fit import Prediction
@@ -78,8 +78,8 @@ def as_detections(detections, num_frames: int, image_size: tuple[int, int]) -> D
         detections: a :class:`~motionprior.io.keypoints2d.Keypoints2D` (from
             :func:`~motionprior.io.keypoints2d.load_mediapipe_json` or
             :func:`motionprior.detect.detect_video`), the path of a 2D points file (MediaPipe
-            Pose output, or ``detections.json`` of ``motionprior detect``:
-            :func:`~motionprior.io.keypoints2d.load_keypoints_json`), or
+            Pose output, ``detections.json`` of ``motionprior detect``, COCO keypoints JSON or
+            OpenPose output: :func:`~motionprior.io.keypoint_formats.load_keypoints`), or
             a ``(T, J, 2)`` array of pixels with NaN for missing points (confidence 1 elsewhere).
             Row ``t`` is video frame ``t``.
 
@@ -95,12 +95,14 @@ def as_detections(detections, num_frames: int, image_size: tuple[int, int]) -> D
     source = "detections"
     if isinstance(detections, (str, os.PathLike)):
         source = str(detections)
-        if not os.path.isfile(detections):
+        if not os.path.exists(detections):
             raise MotionPriorError(f"detections file not found: {detections}")
-        detections = load_keypoints_json(detections)
+        from ..io.keypoint_formats import load_keypoints
+
+        detections = load_keypoints(detections)
     if isinstance(detections, Keypoints2D):
         source = detections.source
-        if (detections.height, detections.width) != tuple(image_size):
+        if detections.image_size is not None and detections.image_size != tuple(image_size):
             raise MotionPriorError(
                 f"{source}: the detections are for {detections.width}x{detections.height} px frames, "
                 f"but the video's are {image_size[1]}x{image_size[0]}")

@@ -365,7 +365,7 @@ def init_from_keypoints(kp, frame: int = 0, min_confidence: float = 0.5) -> dict
         raise MotionPriorError(f"init_from_keypoints: min_confidence must be in [0, 1]; got {min_confidence!r}")
     pts = np.asarray(kp.points[frame], dtype=np.float64).copy()
     conf = np.asarray(kp.confidence[frame])
-    w, h = kp.width, kp.height
+    w, h = (np.inf, np.inf) if kp.image_size is None else (kp.width, kp.height)
     inside = (pts[:, 0] >= -0.5) & (pts[:, 0] <= w - 0.5) & (pts[:, 1] >= -0.5) & (pts[:, 1] <= h - 0.5)
     keep = np.isfinite(pts).all(1) & (conf >= min_confidence) & inside
     if not keep.any():

@@ -73,7 +73,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "optionally a PNG of it over the video frame.",
     )
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--from-mediapipe", metavar="JSON", help="a *.mediapipe_pose_full.json detector file")
+    src.add_argument("--from-mediapipe", "--from-keypoints", dest="from_mediapipe", metavar="FILE",
+                     help="a 2D keypoints file: MediaPipe Pose JSON, motionprior's detections.json, COCO "
+                          "keypoints JSON, or OpenPose JSON (a file or a folder of per-frame files)")
     src.add_argument("--points", metavar="TEXT",
                      help='points as "name=u,v name=u,v ..." in pixels, e.g. "pelvis=160,120 neck=160,60"; '
                           f"names: {' '.join(JOINT_NAMES)}")
@@ -102,15 +104,15 @@ def run(args: argparse.Namespace) -> list[Path]:
     image_size = None if image is None else image.shape[:2]
 
     if args.from_mediapipe:
-        from ..io.keypoints2d import load_mediapipe_json
+        from ..io.keypoint_formats import load_keypoints
 
-        kp = load_mediapipe_json(args.from_mediapipe)
-        if image_size is not None and tuple(image_size) != kp.image_size:
+        kp = load_keypoints(args.from_mediapipe)
+        if image_size is not None and kp.image_size is not None and tuple(image_size) != kp.image_size:
             raise MotionPriorError(
                 f"{args.video or args.image}: frame is {image_size[1]} x {image_size[0]} (width x height) "
                 f"but {args.from_mediapipe} is for {kp.width} x {kp.height}"
             )
-        image_size = kp.image_size
+        image_size = kp.image_size or image_size
         init = read_init(init_from_keypoints(kp, args.frame, args.min_confidence), image_size)
     else:
         init = init_from_array(parse_points(args.points), args.frame, image_size)

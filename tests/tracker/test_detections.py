@@ -87,3 +87,30 @@ def test_a_confirming_detection_raises_confidence_and_a_disagreeing_one_lowers_n
     assert 0.8 < float(out[1]) < 0.9        # exp(-1 / 18) of 0.9
     assert float(out[2]) == pytest.approx(0.3) and float(out[3]) == pytest.approx(0.3)
     assert confirmed_confidence(conf, pts, None, np.ones(20), cfg) is conf
+
+
+def test_an_openpose_folder_guides_the_tracker_like_the_same_points(tmp_path):
+    import json
+
+    from motionprior.io.keypoint_formats import OPENPOSE_BODY25
+
+    shift = (30.0, -10.0)
+    frames, p0, p1 = _still_video(_pose(1), frames=4, shift=shift)
+    det = np.concatenate([p0[None], np.repeat(p1[None], 3, 0)])
+    names = {f"{side}_{part}": f"{s}_{part}" for s, side in (("l", "left"), ("r", "right"))
+             for part in ("shoulder", "elbow", "wrist", "hip", "knee", "ankle")}
+    for t, pts in enumerate(det):  # BODY_25 files: ears at the head point, no hands, toes at the toe
+        kp = np.zeros((25, 3))
+        for i, n in enumerate(OPENPOSE_BODY25):
+            body = names.get(n) or {"left_ear": "head", "right_ear": "head", "left_big_toe": "l_toe",
+                                    "left_small_toe": "l_toe", "right_big_toe": "r_toe",
+                                    "right_small_toe": "r_toe"}.get(n)
+            if body:
+                kp[i] = [*pts[JOINT_INDEX[body]], 0.9]
+        (tmp_path / f"v_{t:012d}_keypoints.json").write_text(json.dumps({"people": [{"pose_keypoints_2d": kp.reshape(-1).tolist()}]}))
+    d = as_detections(str(tmp_path), 4, frames.shape[1:3])  # OpenPose states no frame size: not checked
+    assert np.isnan(d.points[:, JOINT_INDEX["l_hand"]]).all()
+    np.testing.assert_allclose(d.points[2, JOINT_INDEX["r_knee"]], p1[JOINT_INDEX["r_knee"]], atol=1e-3)
+    guided = track(frames, p0, detections=str(tmp_path))
+    err = np.linalg.norm(guided.points[-1] - p1, axis=-1).mean()
+    assert err < 2.0, err

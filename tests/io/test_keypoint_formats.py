@@ -1,0 +1,190 @@
+"""COCO-17 and OpenPose keypoints onto the body points, their files, and the person followed."""
+
+import json
+
+import numpy as np
+import pytest
+
+from motionprior import JOINT_NAMES, MotionPriorError
+from motionprior.io.keypoint_formats import (COCO_KEYPOINTS, OPENPOSE_BODY25, OPENPOSE_COCO18, coco_to_body,
+                                             load_keypoints, openpose_to_body)
+from motionprior.io.keypoints2d import points_json
+
+J = {n: i for i, n in enumerate(JOINT_NAMES)}
+
+
+def _body(T=3, seed=0):
+    """Body points ``(T, 20, 2)``: distinct values, moving a few pixels per frame."""
+    rng = np.random.default_rng(seed)
+    return rng.uniform(50, 300, (1, 20, 2)) + rng.normal(0, 3, (T, 20, 2)) + np.arange(T)[:, None, None] * [4.0, 1.0]
+
+
+def _coco_from(pts, conf=0.9):
+    side = {"left": "l", "right": "r"}
+    kp = np.zeros((len(pts), 17, 3))
+    kp[..., 2] = conf
+    for i, n in enumerate(COCO_KEYPOINTS):
+        if n == "nose" or n.endswith("_eye"):
+            kp[:, i, :2] = pts[:, J["head"]] + 3.0
+        elif n.endswith("_ear"):
+            kp[:, i, :2] = pts[:, J["head"]] + (5.0 if n.startswith("left") else -5.0)
+        else:
+            s, part = n.split("_", 1)
+            kp[:, i, :2] = pts[:, J[f"{side[s]}_{part}"]]
+    return kp
+
+
+def test_coco_keypoints_map_onto_the_body_points():
+    pts = _body()
+    body, conf = coco_to_body(_coco_from(pts))
+    for name in ("l_shoulder", "r_elbow", "l_wrist", "r_hip", "l_knee", "r_ankle"):
+        np.testing.assert_allclose(body[:, J[name]], pts[:, J[name]], atol=1e-4)
+    np.testing.assert_allclose(body[:, J["pelvis"]], 0.5 * (pts[:, J["l_hip"]] + pts[:, J["r_hip"]]), atol=1e-4)
+    np.testing.assert_allclose(body[:, J["neck"]], 0.5 * (pts[:, J["l_shoulder"]] + pts[:, J["r_shoulder"]]), atol=1e-4)
+    np.testing.assert_allclose(body[:, J["head"]], pts[:, J["head"]], atol=1e-4)   # the ears' midpoint
+    for name in ("l_hand", "r_hand", "l_toe", "r_toe"):                              # COCO has none
+        assert np.isnan(body[:, J[name]]).all() and (conf[:, J[name]] == 0).all()
+    assert np.allclose(conf[:, J["l_knee"]], 0.9)
+
+
+def test_a_missing_keypoint_removes_only_the_points_built_from_it():
+    kp = _coco_from(_body(T=1))
+    kp[0, COCO_KEYPOINTS.index("left_hip")] = np.nan
+    body, conf = coco_to_body(kp)
+    lost = {n for n in JOINT_NAMES if np.isnan(body[0, J[n]]).any()}
+    assert lost == {"l_hip", "pelvis", "chest", "l_hand", "r_hand", "l_toe", "r_toe"}
+    assert conf[0, J["pelvis"]] == 0 and conf[0, J["r_hip"]] > 0
+
+
+def test_openpose_body25_has_toes_and_treats_zero_confidence_as_missing():
+    pts = _body(T=2)
+    coco = _coco_from(pts)
+    kp = np.zeros((2, 25, 3))
+    for i, n in enumerate(OPENPOSE_BODY25):
+        if n in COCO_KEYPOINTS:
+            kp[:, i] = coco[:, COCO_KEYPOINTS.index(n)]
+    s = {"left": "l", "right": "r"}
+    for side in ("left", "right"):
+        kp[:, OPENPOSE_BODY25.index(f"{side}_big_toe")] = np.c_[pts[:, J[f"{s[side]}_toe"]] + [2, 0], [0.8, 0.8]]
+        kp[:, OPENPOSE_BODY25.index(f"{side}_small_toe")] = np.c_[pts[:, J[f"{s[side]}_toe"]] - [2, 0], [0.7, 0.7]]
+    kp[1, OPENPOSE_BODY25.index("right_wrist")] = [0, 0, 0]                      # not detected
+    body, conf = openpose_to_body(kp)
+    np.testing.assert_allclose(body[:, J["l_toe"]], pts[:, J["l_toe"]], atol=1e-4)
+    assert np.allclose(conf[:, J["l_toe"]], 0.7)                                 # the less sure toe
+    assert np.isnan(body[1, J["r_wrist"]]).all() and np.isfinite(body[0, J["r_wrist"]]).all()
+    coco18 = kp[:, [OPENPOSE_BODY25.index(n) for n in OPENPOSE_COCO18]]
+    body18, _ = openpose_to_body(coco18)
+    np.testing.assert_allclose(body18[:, J["l_knee"]], body[:, J["l_knee"]])
+    assert np.isnan(body18[:, J["l_toe"]]).all()
+
+
+def test_bad_keypoint_arrays_are_refused():
+    with pytest.raises(MotionPriorError, match=r"\(T, L, 2\) or \(T, L, 3\).*got \(4, 18, 3\)"):
+        coco_to_body(np.zeros((4, 18, 3)))
+    with pytest.raises(MotionPriorError, match="L in \\[25, 18\\]"):
+        openpose_to_body(np.zeros((2, 17, 3)))
+
+
+def _results(pts, decoy_shift=300.0, first_id=1):
+    """A COCO results list for frames ``pts``: the person, and a more confident decoy from frame 1 on."""
+    coco = _coco_from(pts)
+    rows = []
+    for t, k in enumerate(coco):
+        rows.append({"image_id": first_id + t, "category_id": 1, "keypoints": k.reshape(-1).tolist(), "score": 0.8})
+        if t > 0:  # another person, surer, but far from the one followed
+            d = k.copy()
+            d[:, 0] += decoy_shift
+            rows.append({"image_id": first_id + t, "category_id": 1, "keypoints": d.reshape(-1).tolist(), "score": 0.99})
+    return rows
+
+
+def test_coco_results_file_follows_one_person(tmp_path):
+    pts = _body(T=4)
+    p = tmp_path / "res.json"
+    rows = _results(pts)
+    rows = [r for r in rows if not (r["image_id"] == 3 and r["score"] == 0.8)]  # frame 2: only the decoy
+    p.write_text(json.dumps(rows))
+    kp = load_keypoints(p, fps=25)
+    assert kp.points.shape == (4, 20, 2) and kp.fps == 25.0 and kp.image_size is None
+    for t in (0, 1, 3):
+        np.testing.assert_allclose(kp.points[t, J["l_knee"]], pts[t, J["l_knee"]], atol=1e-4)
+    # where the person followed is missing, the frame is empty: nobody else is taken in their place
+    assert np.isnan(kp.points[2]).all() and (kp.confidence[2] == 0).all()
+
+
+def test_coco_first_image_id_places_the_frames(tmp_path):
+    pts = _body(T=2)
+    p = tmp_path / "res.json"
+    p.write_text(json.dumps(_results(pts, first_id=5)))
+    kp = load_keypoints(p, first_image_id=3)
+    assert kp.num_frames == 4 and np.isnan(kp.points[:2]).all()
+    np.testing.assert_allclose(kp.points[2, J["r_hip"]], pts[0, J["r_hip"]], atol=1e-4)
+    with pytest.raises(MotionPriorError, match="before first_image_id=6"):
+        load_keypoints(p, first_image_id=6)
+
+
+def test_coco_annotation_file_reads_flags_and_image_size(tmp_path):
+    pts = _body(T=2)
+    k = _coco_from(pts)
+    k[..., 2] = 2.0
+    k[1, COCO_KEYPOINTS.index("left_ankle")] = [0, 0, 0]               # not labelled
+    doc = {"images": [{"id": 10, "width": 640, "height": 480}, {"id": 11, "width": 640, "height": 480}],
+           "annotations": [{"image_id": 10 + t, "keypoints": k[t].reshape(-1).tolist()} for t in range(2)]}
+    p = tmp_path / "ann.json"
+    p.write_text(json.dumps(doc))
+    kp = load_keypoints(p)
+    assert kp.image_size == (480, 640)
+    assert kp.confidence[0, J["l_ankle"]] == 1.0 and kp.confidence[1, J["l_ankle"]] == 0.0
+    assert np.isnan(kp.points[1, J["l_ankle"]]).all()
+    with pytest.raises(MotionPriorError, match="640x480 px, but image_size says 320x240"):
+        load_keypoints(p, image_size=(240, 320))
+
+
+def test_openpose_folder_orders_frames_by_file_number(tmp_path):
+    pts = _body(T=3)
+    coco = _coco_from(pts)
+    for t in (2, 0, 1):
+        kp = np.zeros((25, 3))
+        for i, n in enumerate(OPENPOSE_BODY25):
+            if n in COCO_KEYPOINTS:
+                kp[i] = coco[t, COCO_KEYPOINTS.index(n)]
+        people = [] if t == 1 else [{"pose_keypoints_2d": kp.reshape(-1).tolist()}]
+        (tmp_path / f"clip_{t + 100:012d}_keypoints.json").write_text(json.dumps({"version": 1.3, "people": people}))
+    kp = load_keypoints(tmp_path, fps=30)
+    assert kp.num_frames == 3 and np.isnan(kp.points[1]).all()
+    np.testing.assert_allclose(kp.points[2, J["l_elbow"]], pts[2, J["l_elbow"]], atol=1e-4)
+    one = load_keypoints(tmp_path / f"clip_{100:012d}_keypoints.json")
+    np.testing.assert_allclose(one.points[0], kp.points[0])
+
+
+def test_motionprior_files_still_load_and_must_agree(tmp_path):
+    p = tmp_path / "det.json"
+    p.write_text(json.dumps(points_json(np.full((2, 20, 2), 9.0), np.ones((2, 20)), [0, 1], (48, 64), 30.0)))
+    kp = load_keypoints(p)
+    assert kp.image_size == (48, 64) and kp.fps == 30.0
+    with pytest.raises(MotionPriorError, match="says 30 frames/s, but fps says 25"):
+        load_keypoints(p, fps=25)
+
+
+@pytest.mark.parametrize("content, match", [
+    ('{"foo": 1}', "not a keypoints file this reads.*COCO.*OpenPose.*got an object with keys \\['foo'\\]"),
+    ('"text"', "got a JSON str"),
+    ('[{"image_id": 0, "keypoints": [1, 2]}]', "17 points; got \\(2,\\) values"),
+    ('[{"keypoints": []}]', "entry 0: expected"),
+    ('{"people": [{"face": []}]}', "no 'pose_keypoints_2d'"),
+    ("not json", "not valid JSON"),
+])
+def test_bad_keypoint_files_get_clear_errors(tmp_path, content, match):
+    p = tmp_path / "k.json"
+    p.write_text(content)
+    with pytest.raises(MotionPriorError, match=match):
+        load_keypoints(p)
+
+
+def test_missing_paths_and_empty_folders_are_refused(tmp_path):
+    with pytest.raises(MotionPriorError, match="no such file or folder"):
+        load_keypoints(tmp_path / "nope.json")
+    with pytest.raises(MotionPriorError, match="found none"):
+        load_keypoints(tmp_path)
+    with pytest.raises(MotionPriorError, match="fps must be a positive number"):
+        load_keypoints(tmp_path, fps=-1)
