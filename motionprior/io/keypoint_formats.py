@@ -21,7 +21,8 @@ toe            none: missing                                     BODY_25: big_to
 
 The missing points are left to the prior. On eight held-out CMU motions (P-MPJPE over all 20
 points, clean 2D / variant e): all 20 points 41.8 / 51.1 mm, without the hands (BODY_25) 45.8 /
-55.6, without hands and toes (COCO-17) 50.0 / 62.4.
+55.6, without hands and toes (COCO-17) 50.0 / 62.4; on COCO's 16 points alone, 33.1 / 41.3
+with all 20 given and 36.5 / 46.5 with COCO's.
 
 File formats read by :func:`load_keypoints`:
 
