@@ -75,9 +75,24 @@ def cmd_reconstruct(args) -> None:
         print(f"  {name:<12} {p}")
 
 
+def _lift_video(path: str, kp) -> tuple:
+    """``(frames, fps)`` of ``--video`` for a lift: its first ``kp.num_frames`` frames, which
+    must exist and match the keypoints' frame size where the file states one."""
+    from .io.video import read_video
+
+    frames, fps = read_video(_exists(path, "video"), max_frames=kp.num_frames)
+    if len(frames) < kp.num_frames:
+        raise MotionPriorError(f"video {path} has {len(frames)} frames, but the keypoints have {kp.num_frames}; "
+                               "row t of the keypoints must be video frame t")
+    if kp.image_size is not None and tuple(frames.shape[1:3]) != kp.image_size:
+        raise MotionPriorError(f"video {path} is {frames.shape[2]}x{frames.shape[1]} px, but the keypoints are "
+                               f"for {kp.width}x{kp.height}")
+    return frames, fps
+
+
 def cmd_lift(args) -> None:
     from .io.keypoint_formats import load_keypoints
-    from .outputs import check_writable, make_output_folder, write_motion
+    from .outputs import check_writable, make_output_folder, render_keypoint_views, write_motion, write_preview
     from .pipeline import lift_keypoints
     from .prior import SnippetPrior
     from .viz.skeleton3d import save_figure, summary_figure
@@ -86,16 +101,27 @@ def cmd_lift(args) -> None:
     prior = SnippetPrior.load(_exists(args.prior, "prior"))
     out = check_writable(args.out)
     kp = load_keypoints(source, fps=args.fps, first_image_id=args.first_image_id)
-    if kp.fps is None and not args.quiet:
+    frames, video_fps = _lift_video(args.video, kp) if args.video else (None, None)
+    fps = kp.fps or video_fps
+    if fps is None and not args.quiet:
         print(f"{source} does not state its frame rate; lifting at the prior's {prior.layout.fps:g} frames/s (--fps)")
-    lift = lift_keypoints(kp, prior, solver=_options(args.solver, "--solver"), min_confidence=args.min_confidence)
+    lift = lift_keypoints(kp, prior, solver=_options(args.solver, "--solver"), min_confidence=args.min_confidence,
+                          fps=fps)
     res, d = lift.reconstruction, lift.diagnostics
-    fig = summary_figure(res.joints3d.double().numpy(), res.joint_std.numpy(), kp.points, kp.confidence, lift.fps)
+    joints = res.joints3d.double().numpy()
+    fig = summary_figure(joints, res.joint_std.numpy(), kp.points, kp.confidence, lift.fps)
+    views = render_keypoint_views(frames, kp.points, kp.confidence, joints) if frames is not None else None
     out = make_output_folder(out)
     paths = write_motion(out, res, lift.fps, confidence=d.confidence, reprojection_px=d.reprojection_px,
                          joint_std_mm=d.joint_std_mm, inlier=d.inlier)
     save_figure(fig, out / "summary.png")
     paths["summary"] = out / "summary.png"
+    if views is not None:
+        from .io.video import write_video
+
+        paths["overlay"] = write_video(out / "overlay.mp4", views["overlay"], video_fps)
+        paths["turntable"] = write_video(out / "turntable.mp4", views["turntable"], video_fps)
+        paths["preview"] = write_preview(out / "preview.jpg", views["overlay"], views["turntable"])
     used = kp.confidence >= args.min_confidence
     inlier = float(res.inlier_prob.numpy()[used].mean()) if used.any() else float("nan")
     print(f"lifted {kp.num_frames} frames ({int(used.any(1).sum())} with a point at confidence >= "
@@ -261,13 +287,17 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(run=cmd_reconstruct)
     li = sub.add_parser("lift", help="2D keypoints (COCO, OpenPose, MediaPipe, motionprior) -> 3D motion and BVH",
                         description="Lift a 2D detector's keypoints to 3D without tracking; write motion3d.npz, "
-                                    "motion3d.json, motion.bvh and summary.png to --out.")
+                                    "motion3d.json, motion.bvh and summary.png to --out (with --video also "
+                                    "overlay.mp4, turntable.mp4 and preview.jpg).")
     li.add_argument("keypoints", help="motionprior detections.json / track.json, MediaPipe Pose JSON, COCO keypoints "
                                       "JSON (results or annotations), or an OpenPose folder of *_keypoints.json")
     li.add_argument("--prior", required=True, help="a SnippetPrior checkpoint (motionprior fit-prior)")
     li.add_argument("--out", required=True, help="output folder")
     li.add_argument("--fps", type=float, default=None,
-                    help="the keypoints' frame rate, for files that do not state it (default: the prior's)")
+                    help="the keypoints' frame rate, for files that do not state it (default: --video's, "
+                         "else the prior's)")
+    li.add_argument("--video", default=None,
+                    help="the video the keypoints are of: also write overlay.mp4, turntable.mp4 and preview.jpg")
     li.add_argument("--min-confidence", type=float, default=0.2,
                     help="points below this count as missing (default 0.2)")
     li.add_argument("--first-image-id", type=int, default=None,

@@ -78,6 +78,19 @@ def render_views(result, frames: np.ndarray) -> dict[str, np.ndarray]:
             "turntable": turntable_video(frames[result.frames], np.asarray(result.joints3d, dtype=np.float64))}
 
 
+def render_keypoint_views(frames: np.ndarray, points2d: np.ndarray, confidence: np.ndarray,
+                          joints3d: np.ndarray) -> dict[str, np.ndarray]:
+    """The overlay (the 2D points over the frames) and turntable videos of a lift of a
+    detector's points: ``frames (T, H, W, 3)`` uint8 RGB, ``points2d (T, J, 2)`` pixels,
+    ``confidence (T, J)``, ``joints3d (T, J, 3)`` metres. Returns ``(T, H, W', 3)`` uint8 each."""
+    from .viz.overlay import draw_track_frame
+    from .viz.skeleton3d import turntable_video
+
+    overlay = np.stack([draw_track_frame(f, p, c, label=f"frame {t}")
+                        for t, (f, p, c) in enumerate(zip(frames, points2d, confidence))])
+    return {"overlay": overlay, "turntable": turntable_video(frames, np.asarray(joints3d, dtype=np.float64))}
+
+
 def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views: bool = True,
                   rendered: dict[str, np.ndarray] | None = None) -> dict[str, Path]:
     """Write every output of a :class:`~motionprior.pipeline.VideoReconstruction`.

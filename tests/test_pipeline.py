@@ -222,6 +222,21 @@ def test_cli_lift_writes_the_motion_and_refuses_bad_input(prior, clip, tmp_path,
     back = mp.load_motion(out / "motion.bvh", fps="native")
     assert back.num_frames == vid.num_frames and back.fps == pytest.approx(24.0)
     assert (out / "summary.png").stat().st_size > 0 and not list(out.glob(".*"))
+    assert not (out / "overlay.mp4").exists()
+    # with the video: its rate for a file that states none, and the overlay and turntable videos
+    video = write_video(tmp_path / "clip.mp4", vid.frames, 24.0)
+    seen = tmp_path / "seen"
+    assert cli(["lift", str(coco), "--prior", str(ckpt), "--out", str(seen), "--video", str(video), "--quiet"]) == 0
+    assert "at 24 frames/s" in capsys.readouterr().out
+    from motionprior.io.video import read_video
+
+    over, _ = read_video(seen / "overlay.mp4")
+    turn, _ = read_video(seen / "turntable.mp4")
+    assert over.shape == vid.frames.shape and turn.shape[:3] == (vid.num_frames, 160, 200 + 160)
+    assert (seen / "preview.jpg").stat().st_size > 0
+    short = write_video(tmp_path / "short.mp4", vid.frames[:5], 24.0)
+    assert cli(["lift", str(coco), "--prior", str(ckpt), "--out", str(seen), "--video", str(short), "--quiet"]) == 2
+    assert f"has 5 frames, but the keypoints have {vid.num_frames}" in capsys.readouterr().err
     assert cli(["lift", str(tmp_path / "none.json"), "--prior", str(ckpt), "--out", str(out), "--quiet"]) == 2
     assert "none.json: no such file" in capsys.readouterr().err
     track_file = tmp_path / "pts.json"
