@@ -100,19 +100,21 @@ def cmd_lift(args) -> None:
     source = _exists(args.keypoints, "keypoints")
     prior = SnippetPrior.load(_exists(args.prior, "prior"))
     out = check_writable(args.out)
-    kp = load_keypoints(source, fps=args.fps, first_image_id=args.first_image_id)
+    kp = load_keypoints(source, fps=args.fps, first_image_id=args.first_image_id,
+                        box=_box(args.box) if args.box else None, frame=args.frame)
     frames, video_fps = _lift_video(args.video, kp) if args.video else (None, None)
     fps = kp.fps or video_fps
     if fps is None and not args.quiet:
         print(f"{source} does not state its frame rate; lifting at the prior's {prior.layout.fps:g} frames/s (--fps)")
     lift = lift_keypoints(kp, prior, solver=_options(args.solver, "--solver"), min_confidence=args.min_confidence,
                           fps=fps)
-    res, d = lift.reconstruction, lift.diagnostics
+    res, d, rows = lift.reconstruction, lift.diagnostics, lift.frames
     joints = res.joints3d.double().numpy()
-    fig = summary_figure(joints, res.joint_std.numpy(), kp.points, kp.confidence, lift.fps)
-    views = render_keypoint_views(frames, kp.points, kp.confidence, joints) if frames is not None else None
+    pts, conf = kp.points[rows], kp.confidence[rows]
+    fig = summary_figure(joints, res.joint_std.numpy(), pts, conf, lift.fps)
+    views = render_keypoint_views(frames[rows], pts, conf, joints, rows) if frames is not None else None
     out = make_output_folder(out)
-    paths = write_motion(out, res, lift.fps, confidence=d.confidence, reprojection_px=d.reprojection_px,
+    paths = write_motion(out, res, lift.fps, frames=rows, confidence=d.confidence, reprojection_px=d.reprojection_px,
                          joint_std_mm=d.joint_std_mm, inlier=d.inlier)
     save_figure(fig, out / "summary.png")
     paths["summary"] = out / "summary.png"
@@ -122,11 +124,10 @@ def cmd_lift(args) -> None:
         paths["overlay"] = write_video(out / "overlay.mp4", views["overlay"], video_fps)
         paths["turntable"] = write_video(out / "turntable.mp4", views["turntable"], video_fps)
         paths["preview"] = write_preview(out / "preview.jpg", views["overlay"], views["turntable"])
-    used = kp.confidence >= args.min_confidence
-    inlier = float(res.inlier_prob.numpy()[used].mean()) if used.any() else float("nan")
-    print(f"lifted {kp.num_frames} frames ({int(used.any(1).sum())} with a point at confidence >= "
-          f"{args.min_confidence:g}) at {lift.fps:g} frames/s in {lift.seconds:.1f} s; mean inlier probability of "
-          f"the points used {inlier:.2f}")
+    used = conf >= args.min_confidence
+    print(f"lifted frames {rows[0]}-{rows[-1]} of {kp.num_frames} ({int(used.any(1).sum())} with a point at "
+          f"confidence >= {args.min_confidence:g}) at {lift.fps:g} frames/s in {lift.seconds:.1f} s; mean inlier "
+          f"probability of the points used {float(res.inlier_prob.numpy()[used].mean()):.2f}")
     for name, p in paths.items():
         print(f"  {name:<12} {p}")
 
@@ -300,6 +301,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the video the keypoints are of: also write overlay.mp4, turntable.mp4 and preview.jpg")
     li.add_argument("--min-confidence", type=float, default=0.2,
                     help="points below this count as missing (default 0.2)")
+    li.add_argument("--box", default=None, metavar="X0,Y0,X1,Y1",
+                    help="files with several people: follow the one with the most keypoints in this box at --frame")
+    li.add_argument("--frame", type=int, default=0, help="the frame of --box (default 0)")
     li.add_argument("--first-image-id", type=int, default=None,
                     help="COCO files: the image id of frame 0 (default: the smallest id in the file)")
     li.add_argument("--solver", nargs="*", default=[], metavar="KEY=VALUE", help="reconstruction options (ReconstructConfig)")

@@ -79,15 +79,17 @@ def render_views(result, frames: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def render_keypoint_views(frames: np.ndarray, points2d: np.ndarray, confidence: np.ndarray,
-                          joints3d: np.ndarray) -> dict[str, np.ndarray]:
+                          joints3d: np.ndarray, labels=None) -> dict[str, np.ndarray]:
     """The overlay (the 2D points over the frames) and turntable videos of a lift of a
     detector's points: ``frames (T, H, W, 3)`` uint8 RGB, ``points2d (T, J, 2)`` pixels,
-    ``confidence (T, J)``, ``joints3d (T, J, 3)`` metres. Returns ``(T, H, W', 3)`` uint8 each."""
+    ``confidence (T, J)``, ``joints3d (T, J, 3)`` metres; ``labels (T,)`` the frame numbers
+    shown (default ``0 .. T - 1``). Returns ``(T, H, W', 3)`` uint8 each."""
     from .viz.overlay import draw_track_frame
     from .viz.skeleton3d import turntable_video
 
+    labels = range(len(frames)) if labels is None else labels
     overlay = np.stack([draw_track_frame(f, p, c, label=f"frame {t}")
-                        for t, (f, p, c) in enumerate(zip(frames, points2d, confidence))])
+                        for t, f, p, c in zip(labels, frames, points2d, confidence)])
     return {"overlay": overlay, "turntable": turntable_video(frames, np.asarray(joints3d, dtype=np.float64))}
 
 

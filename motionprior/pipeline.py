@@ -97,9 +97,9 @@ def _lift_points(points: np.ndarray, confidence: np.ndarray, prior, solver, min_
         conf = np.ones_like(confidence)  # every point unsure: still lift what was found, as plain points
     res = reconstruct(points, prior, confidence=conf, config=rcfg, fps=fps)
     pts = np.where((conf > 0)[..., None], points, np.nan)
-    rep = reprojection(res, pts)
     with np.errstate(invalid="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # frames without a point: NaN
+        rep = reprojection(res, pts)
         diag = FrameDiagnostics(
             confidence=np.asarray(confidence).mean(1), reprojection_px=np.nanmean(np.where(conf > 0, rep, np.nan), 1),
             joint_std_mm=1000 * res.joint_std.mean(1).numpy(), inlier=res.inlier_prob.mean(1).numpy())
@@ -117,6 +117,8 @@ class KeypointsReconstruction:
         diagnostics: :class:`FrameDiagnostics` per frame.
         fps: the frame rate the points were lifted at.
         seconds: the time the lift took.
+        frames: ``(T,)`` the keypoint row (video frame) of every row of the reconstruction:
+            the rows from the first to the last with a point at ``min_confidence`` or above.
     """
 
     keypoints: Keypoints2D
@@ -124,6 +126,7 @@ class KeypointsReconstruction:
     diagnostics: FrameDiagnostics
     fps: float
     seconds: float
+    frames: np.ndarray
 
 
 def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = None, min_confidence: float = 0.2,
@@ -139,7 +142,8 @@ def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = N
             unless it sets ``sigma``, the inlier noise is 1 % of the body's image height
             (:func:`track_sigma`), as for a track.
         min_confidence: points less confident than this count as missing; the others are
-            inliers a priori in proportion to their confidence.
+            inliers a priori in proportion to their confidence. The frames before the first
+            and after the last such point are left out.
         fps: the points' frame rate where the file does not state it (default: the prior's).
         image_size: ``(height, width)`` where the file does not state it (for the record only).
 
@@ -158,10 +162,15 @@ def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = N
     if not (isinstance(min_confidence, (int, float)) and 0.0 <= min_confidence <= 1.0):
         raise MotionPriorError(f"lift_keypoints: min_confidence must be in [0, 1]; got {min_confidence!r}")
     rate = float(kp.fps or fps or prior.layout.fps)
+    seen = ((kp.confidence >= min_confidence) & np.isfinite(kp.points).all(-1)).any(1).nonzero()[0]
+    if len(seen) == 0:
+        raise MotionPriorError(f"{kp.source}: no point has a confidence of {min_confidence:g} or more; nothing "
+                               "to lift (lower min_confidence?)")
+    frames = np.arange(seen[0], seen[-1] + 1)  # no made-up motion before the person appears or after they leave
     t0 = time.perf_counter()
-    res, diag = _lift_points(np.asarray(kp.points, dtype=np.float64), np.asarray(kp.confidence, dtype=np.float64),
-                             prior, solver, min_confidence, rate)
-    return KeypointsReconstruction(kp, res, diag, rate, time.perf_counter() - t0)
+    res, diag = _lift_points(np.asarray(kp.points[frames], dtype=np.float64),
+                             np.asarray(kp.confidence[frames], dtype=np.float64), prior, solver, min_confidence, rate)
+    return KeypointsReconstruction(kp, res, diag, rate, time.perf_counter() - t0, frames)
 
 
 def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None = None,

@@ -206,6 +206,18 @@ def test_lift_keypoints_reads_coco_and_drops_unsure_points(prior, clip, tmp_path
     assert torch.allclose(bad.reconstruction.joints3d, missing.reconstruction.joints3d)
     with pytest.raises(mp.MotionPriorError, match="min_confidence must be in"):
         mp.lift_keypoints(path, prior, min_confidence=2)
+    with pytest.raises(mp.MotionPriorError, match="no point has a confidence of 0.95 or more"):
+        mp.lift_keypoints(path, prior, min_confidence=0.95)
+    # frames before the person appears are left out, not made up
+    late = _coco_results(vid.points2d)
+    for r in late:
+        r["image_id"] += 3
+    path.write_text(json.dumps(late))
+    kp = mp.load_keypoints(path, fps=24.0, first_image_id=0)
+    shifted = mp.lift_keypoints(kp, prior, solver={"sigma": 2.0})
+    assert kp.num_frames == vid.num_frames + 3
+    assert shifted.frames.tolist() == list(range(3, vid.num_frames + 3))
+    assert torch.allclose(shifted.reconstruction.joints3d, res.joints3d)
 
 
 def test_cli_lift_writes_the_motion_and_refuses_bad_input(prior, clip, tmp_path, capsys):
@@ -216,7 +228,7 @@ def test_cli_lift_writes_the_motion_and_refuses_bad_input(prior, clip, tmp_path,
     out = tmp_path / "lift"
     assert cli(["lift", str(coco), "--prior", str(ckpt), "--out", str(out), "--fps", "24", "--quiet"]) == 0
     printed = capsys.readouterr().out
-    assert f"lifted {vid.num_frames} frames" in printed and "at 24 frames/s" in printed
+    assert f"lifted frames 0-{vid.num_frames - 1} of {vid.num_frames}" in printed and "at 24 frames/s" in printed
     z = np.load(out / "motion3d.npz")
     assert z["joints3d"].shape == (vid.num_frames, 20, 3) and z["inlier"].shape == (vid.num_frames,)
     back = mp.load_motion(out / "motion.bvh", fps="native")

@@ -34,10 +34,12 @@ File formats read by :func:`load_keypoints`:
 - OpenPose ``--write_json`` output: one ``{"people": [{"pose_keypoints_2d": [...]}]}`` file per
   frame, named ``..._<frame number>_keypoints.json``; pass the folder (or one file). Points at
   ``(0, 0)`` with confidence 0 are OpenPose's "not detected".
-- Where a frame holds several people, the first frame's most confident one is followed: in each
-  later frame the person nearest the one chosen before, unless even the nearest is further than
-  half that person's size per frame since (then the frame is left empty: the person followed is
-  not in it).
+- Where a frame holds several people, the first frame's most confident one is followed (or,
+  with ``box`` and ``frame``, the one of that frame with the most keypoints in the box, forward
+  and backward from there): in each next frame the person nearest the one chosen before, unless
+  even the nearest is further than a quarter of that person's size (a twentieth more for each
+  frame since they were last seen; then the frame is left empty: the person followed is not in
+  it).
 
 Example:
     >>> import numpy as np
@@ -165,11 +167,12 @@ def _size(kp: np.ndarray) -> float:
     return float(np.ptp(kp[ok, :2], axis=0).max()) if ok.sum() > 1 else 0.0
 
 
-def _follow(people: list[list[tuple[np.ndarray, float]]]) -> list[np.ndarray | None]:
-    """One person per frame from ``people[t] = [(keypoints (L, 3), score), ...]``: the first
-    frame's best score, then in each frame the person nearest the last one chosen, if within
-    half that person's size per frame since (otherwise the person followed is not there)."""
-    chosen, last, since = [], None, 0
+def _follow(people: list[list[tuple[np.ndarray, float]]], last: np.ndarray | None = None) -> list[np.ndarray | None]:
+    """One person per frame from ``people[t] = [(keypoints (L, 3), score), ...]``: the person
+    nearest the last one chosen (at the start ``last``, or else the first frame's best score),
+    if within a share of that person's size: 0.25 a frame later, 0.05 more per frame since, at
+    most 1 (otherwise the person followed is not there)."""
+    chosen, since = [], 0
     for cands in people:
         since += 1
         pick = None
@@ -177,12 +180,47 @@ def _follow(people: list[list[tuple[np.ndarray, float]]]) -> list[np.ndarray | N
             pick = max(cands, key=lambda c: c[1])[0]
         elif cands:
             near = min(cands, key=lambda c: _distance(c[0], last))[0]
-            if _distance(near, last) <= 0.5 * since * max(_size(last), 1.0):
+            if _distance(near, last) <= min(1.0, 0.2 + 0.05 * since) * max(_size(last), 1.0):
                 pick = near
         if pick is not None:
             last, since = pick, 0
         chosen.append(pick)
     return chosen
+
+
+def _follow_from_box(people, frame: int, box, where: str) -> list[np.ndarray | None]:
+    """:func:`_follow` from the person of frame ``frame`` with the most keypoints inside ``box``
+    ``(x0, y0, x1, y1)`` pixels, forward and backward from there."""
+    if not 0 <= frame < len(people):
+        raise MotionPriorError(f"{where}: frame {frame} is outside the keypoints' {len(people)} frames")
+    x0, y0, x1, y1 = box
+
+    def inside(kp):
+        ok = np.isfinite(kp).all(1)
+        return int((ok & (kp[:, 0] >= x0) & (kp[:, 0] <= x1) & (kp[:, 1] >= y0) & (kp[:, 1] <= y1)).sum())
+
+    cands = [c for c in people[frame] if inside(c[0]) > 0]
+    if not cands:
+        raise MotionPriorError(f"{where}: no person of frame {frame} has a keypoint inside the box {list(box)}")
+    start = max(cands, key=lambda c: (inside(c[0]), c[1]))[0]
+    before = _follow(people[:frame][::-1], start)[::-1]
+    return before + [start] + _follow(people[frame + 1:], start)
+
+
+def _pick(people, frame: int, box, where: str) -> list[np.ndarray | None]:
+    if box is None:
+        return _follow(people)
+    return _follow_from_box(people, frame, _check_box(box, where), where)
+
+
+def _check_box(box, where: str) -> tuple[float, float, float, float]:
+    try:
+        b = tuple(float(v) for v in box)
+    except (TypeError, ValueError):
+        b = ()
+    if len(b) != 4 or not all(np.isfinite(b)) or b[2] <= b[0] or b[3] <= b[1]:
+        raise MotionPriorError(f"{where}: box must be (x0, y0, x1, y1) pixels with x1 > x0 and y1 > y0; got {box!r}")
+    return b
 
 
 def _stack(chosen: list[np.ndarray | None], count: int) -> np.ndarray:
@@ -285,7 +323,7 @@ def _check_size_rate(image_size, fps, where: str):
 
 
 def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None = None, fps: float | None = None,
-                   first_image_id: int | None = None) -> Keypoints2D:
+                   first_image_id: int | None = None, box=None, frame: int = 0) -> Keypoints2D:
     """Read 2D keypoints of any supported kind onto the 20 body points.
 
     Args:
@@ -296,6 +334,9 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
             does must agree).
         fps: frames per second, likewise.
         first_image_id: COCO only: the image id of frame 0 (default: the smallest in the file).
+        box, frame: COCO and OpenPose, for files with several people: ``(x0, y0, x1, y1)``
+            pixels; the person followed (forward and backward) is the one of frame ``frame``
+            with the most keypoints inside it. By default, the first frame's most confident.
 
     Returns:
         a :class:`~motionprior.io.keypoints2d.Keypoints2D` with one row per frame;
@@ -318,19 +359,22 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
         if not files:
             raise MotionPriorError(f"{path}: a keypoints folder must hold OpenPose *_keypoints.json files; found none")
         people, count = _openpose_people(files)
-        return _given(*openpose_to_body(_stack(_follow(people), count)), image_size, fps, str(path))
+        return _given(*openpose_to_body(_stack(_pick(people, frame, box, str(path)), count)), image_size, fps, str(path))
     if not path.is_file():
         raise MotionPriorError(f"{path}: no such file or folder")
     data = read_json(path)
     if isinstance(data, dict) and "people" in data:
         people, count = _openpose_people([path])
-        return _given(*openpose_to_body(_stack(_follow(people), count)), image_size, fps, str(path))
+        return _given(*openpose_to_body(_stack(_pick(people, frame, box, str(path)), count)), image_size, fps, str(path))
     if isinstance(data, list) or (isinstance(data, dict) and "annotations" in data):
         people, size = _coco_people(data, path, first_image_id)
         if size is not None and image_size is not None and size != image_size:
             raise MotionPriorError(f"{path}: its images are {size[1]}x{size[0]} px, but image_size says "
                                    f"{image_size[1]}x{image_size[0]}")
-        return _given(*coco_to_body(_stack(_follow(people), 17)), image_size or size, fps, str(path))
+        return _given(*coco_to_body(_stack(_pick(people, frame, box, str(path)), 17)), image_size or size, fps, str(path))
+    if box is not None:
+        raise MotionPriorError(f"{path}: box picks one of several people in COCO and OpenPose files; this file "
+                               "holds one person per frame")
     if not (isinstance(data, dict) and ("joint_names" in data or "frames" in data)):
         raise MotionPriorError(
             f"{path}: not a keypoints file this reads; expected motionprior's points (joint_names, frames), "

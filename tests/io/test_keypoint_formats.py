@@ -112,6 +112,24 @@ def test_coco_results_file_follows_one_person(tmp_path):
     assert np.isnan(kp.points[2]).all() and (kp.confidence[2] == 0).all()
 
 
+def test_a_box_picks_another_person_and_follows_them_both_ways(tmp_path):
+    pts = _body(T=5)
+    p = tmp_path / "res.json"
+    p.write_text(json.dumps(_results(pts, decoy_shift=300.0)))   # the decoy is there from frame 1 on
+    kp = load_keypoints(p, box=(pts[2, :, 0].min() + 290, 0, pts[2, :, 0].max() + 310, 400), frame=2)
+    assert np.isnan(kp.points[0]).all()                          # frame 0 holds only the other person
+    for t in range(1, 5):
+        np.testing.assert_allclose(kp.points[t, J["l_knee"]], pts[t, J["l_knee"]] + [300.0, 0.0], atol=1e-4)
+    default = load_keypoints(p)
+    np.testing.assert_allclose(default.points[4, J["l_knee"]], pts[4, J["l_knee"]], atol=1e-4)
+    with pytest.raises(MotionPriorError, match="no person of frame 2 has a keypoint inside"):
+        load_keypoints(p, box=(0, 0, 5, 5), frame=2)
+    with pytest.raises(MotionPriorError, match="x1 > x0"):
+        load_keypoints(p, box=(10, 0, 5, 5))
+    with pytest.raises(MotionPriorError, match="frame 9 is outside"):
+        load_keypoints(p, box=(0, 0, 500, 500), frame=9)
+
+
 def test_coco_first_image_id_places_the_frames(tmp_path):
     pts = _body(T=2)
     p = tmp_path / "res.json"
@@ -164,6 +182,8 @@ def test_motionprior_files_still_load_and_must_agree(tmp_path):
     assert kp.image_size == (48, 64) and kp.fps == 30.0
     with pytest.raises(MotionPriorError, match="says 30 frames/s, but fps says 25"):
         load_keypoints(p, fps=25)
+    with pytest.raises(MotionPriorError, match="holds one person per frame"):
+        load_keypoints(p, box=(0, 0, 10, 10))
 
 
 @pytest.mark.parametrize("content, match", [
