@@ -91,23 +91,47 @@ def _lift_video(path: str, kp) -> tuple:
 
 
 def cmd_lift(args) -> None:
-    from .io.keypoint_formats import load_keypoints
-    from .outputs import check_writable, make_output_folder, render_keypoint_views, write_motion, write_preview
+    from .io.keypoint_formats import load_keypoints, load_people
+    from .outputs import check_writable
     from .pipeline import lift_keypoints
     from .prior import SnippetPrior
-    from .viz.skeleton3d import save_figure, summary_figure
 
     source = _exists(args.keypoints, "keypoints")
     prior = SnippetPrior.load(_exists(args.prior, "prior"))
     out = check_writable(args.out)
-    kp = load_keypoints(source, fps=args.fps, first_image_id=args.first_image_id,
-                        box=_box(args.box) if args.box else None, frame=args.frame)
-    frames, video_fps = _lift_video(args.video, kp) if args.video else (None, None)
-    fps = kp.fps or video_fps
+    if args.all_people and args.box:
+        raise MotionPriorError("--all-people lifts everyone; --box picks one person: give one of them")
+    if args.all_people:
+        people = load_people(source, fps=args.fps, first_image_id=args.first_image_id)
+        if not people:
+            raise MotionPriorError(f"{source}: nobody is seen in 11 frames or more")
+    else:
+        people = [load_keypoints(source, fps=args.fps, first_image_id=args.first_image_id,
+                                 box=_box(args.box) if args.box else None, frame=args.frame)]
+    frames, video_fps = _lift_video(args.video, people[0]) if args.video else (None, None)
+    fps = people[0].fps or video_fps
     if fps is None and not args.quiet:
         print(f"{source} does not state its frame rate; lifting at the prior's {prior.layout.fps:g} frames/s (--fps)")
-    lift = lift_keypoints(kp, prior, solver=_options(args.solver, "--solver"), min_confidence=args.min_confidence,
-                          fps=fps)
+    for k, kp in enumerate(people):
+        lift = lift_keypoints(kp, prior, solver=_options(args.solver, "--solver"), min_confidence=args.min_confidence,
+                              fps=fps)
+        folder = out / f"person_{k}" if args.all_people else out
+        paths = _write_lift(folder, kp, lift, frames, video_fps)
+        rows, used = lift.frames, lift.keypoints.confidence[lift.frames] >= args.min_confidence
+        who = f"person {k}: " if args.all_people else ""
+        print(f"{who}lifted frames {rows[0]}-{rows[-1]} of {kp.num_frames} ({int(used.any(1).sum())} with a point at "
+              f"confidence >= {args.min_confidence:g}) at {lift.fps:g} frames/s in {lift.seconds:.1f} s; mean inlier "
+              f"probability of the points used {float(lift.reconstruction.inlier_prob.numpy()[used].mean()):.2f}")
+        for name, p in paths.items():
+            print(f"  {name:<12} {p}")
+
+
+def _write_lift(out: Path, kp, lift, frames, video_fps) -> dict:
+    """The files of one lift (:func:`~motionprior.pipeline.lift_keypoints`) in ``out``: the 3D
+    files and the summary, and with the video's ``frames`` the overlay, turntable and preview."""
+    from .outputs import make_output_folder, render_keypoint_views, write_motion, write_preview
+    from .viz.skeleton3d import save_figure, summary_figure
+
     res, d, rows = lift.reconstruction, lift.diagnostics, lift.frames
     joints = res.joints3d.double().numpy()
     pts, conf = kp.points[rows], kp.confidence[rows]
@@ -124,12 +148,7 @@ def cmd_lift(args) -> None:
         paths["overlay"] = write_video(out / "overlay.mp4", views["overlay"], video_fps)
         paths["turntable"] = write_video(out / "turntable.mp4", views["turntable"], video_fps)
         paths["preview"] = write_preview(out / "preview.jpg", views["overlay"], views["turntable"])
-    used = conf >= args.min_confidence
-    print(f"lifted frames {rows[0]}-{rows[-1]} of {kp.num_frames} ({int(used.any(1).sum())} with a point at "
-          f"confidence >= {args.min_confidence:g}) at {lift.fps:g} frames/s in {lift.seconds:.1f} s; mean inlier "
-          f"probability of the points used {float(res.inlier_prob.numpy()[used].mean()):.2f}")
-    for name, p in paths.items():
-        print(f"  {name:<12} {p}")
+    return paths
 
 
 def _log(log_dir: str, res, views: dict) -> None:
@@ -304,6 +323,9 @@ def build_parser() -> argparse.ArgumentParser:
     li.add_argument("--box", default=None, metavar="X0,Y0,X1,Y1",
                     help="files with several people: follow the one with the most keypoints in this box at --frame")
     li.add_argument("--frame", type=int, default=0, help="the frame of --box (default 0)")
+    li.add_argument("--all-people", action="store_true",
+                    help="files with several people: lift everyone seen in 11 frames or more, each to "
+                         "--out/person_K (the most frames first)")
     li.add_argument("--first-image-id", type=int, default=None,
                     help="COCO files: the image id of frame 0 (default: the smallest id in the file)")
     li.add_argument("--solver", nargs="*", default=[], metavar="KEY=VALUE", help="reconstruction options (ReconstructConfig)")

@@ -249,6 +249,21 @@ def test_cli_lift_writes_the_motion_and_refuses_bad_input(prior, clip, tmp_path,
     short = write_video(tmp_path / "short.mp4", vid.frames[:5], 24.0)
     assert cli(["lift", str(coco), "--prior", str(ckpt), "--out", str(seen), "--video", str(short), "--quiet"]) == 2
     assert f"has 5 frames, but the keypoints have {vid.num_frames}" in capsys.readouterr().err
+    # two people: --all-people lifts each to its own folder
+    two = _coco_results(vid.points2d)
+    for r in _coco_results(vid.points2d + np.array([0.0, 400.0]), score=0.5):
+        two.append(r)
+    both = tmp_path / "two.json"
+    both.write_text(json.dumps(two))
+    each = tmp_path / "each"
+    assert cli(["lift", str(both), "--prior", str(ckpt), "--out", str(each), "--fps", "24", "--all-people", "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "person 0: lifted" in printed and "person 1: lifted" in printed
+    z0, z1 = np.load(each / "person_0" / "motion3d.npz"), np.load(each / "person_1" / "motion3d.npz")
+    assert z0["joints3d"].shape == z1["joints3d"].shape == (vid.num_frames, 20, 3)
+    assert cli(["lift", str(both), "--prior", str(ckpt), "--out", str(each), "--all-people", "--box", "0,0,9,9",
+                "--quiet"]) == 2
+    assert "give one of them" in capsys.readouterr().err
     assert cli(["lift", str(tmp_path / "none.json"), "--prior", str(ckpt), "--out", str(out), "--quiet"]) == 2
     assert "none.json: no such file" in capsys.readouterr().err
     track_file = tmp_path / "pts.json"

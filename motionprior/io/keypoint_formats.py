@@ -34,12 +34,10 @@ File formats read by :func:`load_keypoints`:
 - OpenPose ``--write_json`` output: one ``{"people": [{"pose_keypoints_2d": [...]}]}`` file per
   frame, named ``..._<frame number>_keypoints.json``; pass the folder (or one file). Points at
   ``(0, 0)`` with confidence 0 are OpenPose's "not detected".
-- Where a frame holds several people, the first frame's most confident one is followed (or,
-  with ``box`` and ``frame``, the one of that frame with the most keypoints in the box, forward
-  and backward from there): in each next frame the person nearest the one chosen before, unless
-  even the nearest is further than a quarter of that person's size (a twentieth more for each
-  frame since they were last seen; then the frame is left empty: the person followed is not in
-  it).
+- Where a frame holds several people, :func:`load_keypoints` follows the first frame's most
+  confident one (or, with ``box`` and ``frame``, the one of that frame with the most keypoints
+  in the box, forward and backward from there), and :func:`load_people` follows every one; how
+  a person is matched from frame to frame is in :mod:`motionprior.io.people`.
 
 Example:
     >>> import numpy as np
@@ -62,6 +60,7 @@ import numpy as np
 from ..errors import MotionPriorError
 from ..skeleton import JOINT_NAMES, NUM_JOINTS
 from .keypoints2d import Keypoints2D, landmarks_to_body, load_keypoints_json, mapping_weights, read_json
+from .people import follow_from_box, follow_person, person_tracks
 
 #: COCO's 17 person keypoints, in their index order.
 COCO_KEYPOINTS: tuple[str, ...] = (
@@ -153,74 +152,6 @@ def openpose_to_body(keypoints) -> tuple[np.ndarray, np.ndarray]:
     kp = _keypoint_array(keypoints, (25, 18), "openpose_to_body").copy()
     kp[kp[..., 2] <= 0] = np.nan
     return landmarks_to_body(kp, _WEIGHTS[kp.shape[1]])
-
-
-def _distance(a: np.ndarray, b: np.ndarray) -> float:
-    """Median pixel distance between the keypoints ``(L, 3)`` found in both."""
-    both = np.isfinite(a).all(1) & np.isfinite(b).all(1)
-    return float(np.median(np.linalg.norm(a[both, :2] - b[both, :2], axis=1))) if both.any() else np.inf
-
-
-def _size(kp: np.ndarray) -> float:
-    """The larger side of the box around the keypoints ``(L, 3)`` found, pixels."""
-    ok = np.isfinite(kp).all(1)
-    return float(np.ptp(kp[ok, :2], axis=0).max()) if ok.sum() > 1 else 0.0
-
-
-def _follow(people: list[list[tuple[np.ndarray, float]]], last: np.ndarray | None = None) -> list[np.ndarray | None]:
-    """One person per frame from ``people[t] = [(keypoints (L, 3), score), ...]``: the person
-    nearest the last one chosen (at the start ``last``, or else the first frame's best score),
-    if within a share of that person's size: 0.25 a frame later, 0.05 more per frame since, at
-    most 1 (otherwise the person followed is not there)."""
-    chosen, since = [], 0
-    for cands in people:
-        since += 1
-        pick = None
-        if cands and last is None:
-            pick = max(cands, key=lambda c: c[1])[0]
-        elif cands:
-            near = min(cands, key=lambda c: _distance(c[0], last))[0]
-            if _distance(near, last) <= min(1.0, 0.2 + 0.05 * since) * max(_size(last), 1.0):
-                pick = near
-        if pick is not None:
-            last, since = pick, 0
-        chosen.append(pick)
-    return chosen
-
-
-def _follow_from_box(people, frame: int, box, where: str) -> list[np.ndarray | None]:
-    """:func:`_follow` from the person of frame ``frame`` with the most keypoints inside ``box``
-    ``(x0, y0, x1, y1)`` pixels, forward and backward from there."""
-    if not 0 <= frame < len(people):
-        raise MotionPriorError(f"{where}: frame {frame} is outside the keypoints' {len(people)} frames")
-    x0, y0, x1, y1 = box
-
-    def inside(kp):
-        ok = np.isfinite(kp).all(1)
-        return int((ok & (kp[:, 0] >= x0) & (kp[:, 0] <= x1) & (kp[:, 1] >= y0) & (kp[:, 1] <= y1)).sum())
-
-    cands = [c for c in people[frame] if inside(c[0]) > 0]
-    if not cands:
-        raise MotionPriorError(f"{where}: no person of frame {frame} has a keypoint inside the box {list(box)}")
-    start = max(cands, key=lambda c: (inside(c[0]), c[1]))[0]
-    before = _follow(people[:frame][::-1], start)[::-1]
-    return before + [start] + _follow(people[frame + 1:], start)
-
-
-def _pick(people, frame: int, box, where: str) -> list[np.ndarray | None]:
-    if box is None:
-        return _follow(people)
-    return _follow_from_box(people, frame, _check_box(box, where), where)
-
-
-def _check_box(box, where: str) -> tuple[float, float, float, float]:
-    try:
-        b = tuple(float(v) for v in box)
-    except (TypeError, ValueError):
-        b = ()
-    if len(b) != 4 or not all(np.isfinite(b)) or b[2] <= b[0] or b[3] <= b[1]:
-        raise MotionPriorError(f"{where}: box must be (x0, y0, x1, y1) pixels with x1 > x0 and y1 > y0; got {box!r}")
-    return b
 
 
 def _stack(chosen: list[np.ndarray | None], count: int) -> np.ndarray:
@@ -354,27 +285,15 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
     """
     path = Path(path)
     image_size, fps = _check_size_rate(image_size, fps, str(path))
-    if path.is_dir():
-        files = sorted(path.glob("*_keypoints.json")) or sorted(path.glob("*.json"))
-        if not files:
-            raise MotionPriorError(f"{path}: a keypoints folder must hold OpenPose *_keypoints.json files; found none")
-        people, count = _openpose_people(files)
-        return _given(*openpose_to_body(_stack(_pick(people, frame, box, str(path)), count)), image_size, fps, str(path))
-    if not path.is_file():
-        raise MotionPriorError(f"{path}: no such file or folder")
-    data = read_json(path)
-    if isinstance(data, dict) and "people" in data:
-        people, count = _openpose_people([path])
-        return _given(*openpose_to_body(_stack(_pick(people, frame, box, str(path)), count)), image_size, fps, str(path))
-    if isinstance(data, list) or (isinstance(data, dict) and "annotations" in data):
-        people, size = _coco_people(data, path, first_image_id)
-        if size is not None and image_size is not None and size != image_size:
-            raise MotionPriorError(f"{path}: its images are {size[1]}x{size[0]} px, but image_size says "
-                                   f"{image_size[1]}x{image_size[0]}")
-        return _given(*coco_to_body(_stack(_pick(people, frame, box, str(path)), 17)), image_size or size, fps, str(path))
+    many = _several(path, image_size, first_image_id)
+    if many is not None:
+        people, to_body, count, size = many
+        chosen = follow_person(people) if box is None else follow_from_box(people, frame, box, str(path))
+        return _given(*to_body(_stack(chosen, count)), size, fps, str(path))
     if box is not None:
         raise MotionPriorError(f"{path}: box picks one of several people in COCO and OpenPose files; this file "
                                "holds one person per frame")
+    data = read_json(path)
     if not (isinstance(data, dict) and ("joint_names" in data or "frames" in data)):
         raise MotionPriorError(
             f"{path}: not a keypoints file this reads; expected motionprior's points (joint_names, frames), "
@@ -387,6 +306,56 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
     if fps is not None and abs(kp.fps - fps) > 1e-3:
         raise MotionPriorError(f"{path}: the file says {kp.fps:g} frames/s, but fps says {fps:g}")
     return kp
+
+
+def load_people(path: str | os.PathLike, image_size: tuple[int, int] | None = None, fps: float | None = None,
+                first_image_id: int | None = None, min_frames: int = 11) -> list[Keypoints2D]:
+    """Every person of a COCO or OpenPose keypoints file, each followed through the frames
+    (:func:`~motionprior.io.people.person_tracks`).
+
+    Args:
+        path, image_size, fps, first_image_id: as for :func:`load_keypoints`.
+        min_frames: leave out people seen in fewer frames (default 11, one snippet).
+
+    Returns:
+        one :class:`~motionprior.io.keypoints2d.Keypoints2D` per person, each with a row for
+        every frame of the file (NaN where that person is not seen), the most frames first.
+        A file of another kind holds one person and gives a list of one.
+    """
+    path = Path(path)
+    image_size, fps = _check_size_rate(image_size, fps, str(path))
+    if not (isinstance(min_frames, int) and min_frames >= 1):
+        raise MotionPriorError(f"{path}: min_frames must be a positive integer; got {min_frames!r}")
+    many = _several(path, image_size, first_image_id)
+    if many is None:
+        return [load_keypoints(path, image_size, fps)]
+    people, to_body, count, size = many
+    return [_given(*to_body(_stack(tr, count)), size, fps, f"{path} (person {k})")
+            for k, tr in enumerate(person_tracks(people, min_frames))]
+
+
+def _several(path: Path, image_size, first_image_id):
+    """``(people per frame, to_body, keypoint count, image size)`` of a COCO or OpenPose file
+    (or folder), or ``None`` for a file of another kind."""
+    if path.is_dir():
+        files = sorted(path.glob("*_keypoints.json")) or sorted(path.glob("*.json"))
+        if not files:
+            raise MotionPriorError(f"{path}: a keypoints folder must hold OpenPose *_keypoints.json files; found none")
+        people, count = _openpose_people(files)
+        return people, openpose_to_body, count, image_size
+    if not path.is_file():
+        raise MotionPriorError(f"{path}: no such file or folder")
+    data = read_json(path)
+    if isinstance(data, dict) and "people" in data:
+        people, count = _openpose_people([path])
+        return people, openpose_to_body, count, image_size
+    if isinstance(data, list) or (isinstance(data, dict) and "annotations" in data):
+        people, size = _coco_people(data, path, first_image_id)
+        if size is not None and image_size is not None and size != image_size:
+            raise MotionPriorError(f"{path}: its images are {size[1]}x{size[0]} px, but image_size says "
+                                   f"{image_size[1]}x{image_size[0]}")
+        return people, coco_to_body, 17, image_size or size
+    return None
 
 
 def _kind(data) -> str:

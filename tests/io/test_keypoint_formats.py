@@ -208,3 +208,31 @@ def test_missing_paths_and_empty_folders_are_refused(tmp_path):
         load_keypoints(tmp_path)
     with pytest.raises(MotionPriorError, match="fps must be a positive number"):
         load_keypoints(tmp_path, fps=-1)
+
+
+def test_load_people_follows_everyone_and_drops_the_briefly_seen(tmp_path):
+    from motionprior.io.keypoint_formats import load_people
+
+    pts = _body(T=14, seed=3)
+    rows = []
+    for t, k in enumerate(_coco_from(pts)):
+        rows.append({"image_id": t, "keypoints": k.reshape(-1).tolist(), "score": 0.9})
+        if t >= 2:  # a second person from frame 2 on, 300 px to the right
+            d = k.copy()
+            d[:, 0] += 300.0
+            rows.append({"image_id": t, "keypoints": d.reshape(-1).tolist(), "score": 0.7})
+        if t in (5, 6):  # someone passing far below, for two frames
+            d = k.copy()
+            d[:, 1] += 900.0
+            rows.append({"image_id": t, "keypoints": d.reshape(-1).tolist(), "score": 0.99})
+    p = tmp_path / "res.json"
+    p.write_text(json.dumps(rows))
+    people = load_people(p, fps=30, min_frames=3)
+    assert len(people) == 2 and all(k.num_frames == 14 for k in people)
+    first, second = people
+    np.testing.assert_allclose(first.points[:, J["l_knee"]], pts[:, J["l_knee"]], atol=1e-4)
+    assert np.isnan(second.points[:2]).all()
+    np.testing.assert_allclose(second.points[2:, J["r_ankle"]], pts[2:, J["r_ankle"]] + [300.0, 0.0], atol=1e-4)
+    assert len(load_people(p, min_frames=1)) == 3
+    with pytest.raises(MotionPriorError, match="min_frames must be a positive integer"):
+        load_people(p, min_frames=0)
