@@ -323,6 +323,31 @@ def test_make_init_bad_input(tmp_path, capsys):
     assert not out.exists()
 
 
+def test_make_init_from_a_coco_file_checks_the_points_against_the_image(tmp_path, capsys):
+    import json
+
+    from motionprior.io.keypoint_formats import COCO_KEYPOINTS
+
+    kp = np.zeros((17, 3))
+    kp[:, 2] = 0.9
+    for i, n in enumerate(COCO_KEYPOINTS):  # a standing person, 100 px tall, about (160, 120)
+        side = -1 if n.startswith("left") else 1
+        y = {"nose": 70, "eye": 68, "ear": 70, "shoulder": 85, "elbow": 105, "wrist": 120, "hip": 125,
+             "knee": 148, "ankle": 170}[n.split("_")[-1]]
+        kp[i, :2] = (160 + side * (0 if n == "nose" else 12), y)
+    coco = tmp_path / "coco.json"
+    coco.write_text(json.dumps([{"image_id": 7, "keypoints": kp.reshape(-1).tolist(), "score": 0.9}]))
+    out = tmp_path / "init.json"
+    assert main(["--from-keypoints", str(coco), "--out", str(out)]) == 0    # a COCO file states no frame size
+    init = read_init(out, image_size=(240, 320))
+    assert init.given.sum() == 16 and not init.given[[7, 11, 15, 19]].any()  # no hands or toes in COCO
+    np.testing.assert_allclose(init.points[0], [160.0, 125.0])             # the pelvis between the hips
+    image = tmp_path / "small.png"
+    cv2.imwrite(str(image), np.zeros((100, 150, 3), np.uint8))
+    assert main(["--from-keypoints", str(coco), "--out", str(out), "--image", str(image)]) == 2
+    assert "outside the 150 x 100" in capsys.readouterr().err
+
+
 def test_make_init_help():
     proc = subprocess.run([sys.executable, "-m", "motionprior.tracker.make_init", "--help"],
                           capture_output=True, text=True, timeout=120)
