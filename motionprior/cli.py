@@ -114,19 +114,21 @@ def cmd_lift(args) -> None:
         print(f"{source} does not state its frame rate; lifting at the prior's {prior.layout.fps:g} frames/s (--fps)")
     for k, kp in enumerate(people):
         lift = lift_keypoints(kp, prior, solver=_options(args.solver, "--solver"), min_confidence=args.min_confidence,
-                              fps=fps)
+                              fps=fps, undo_swaps=not args.keep_labels)
         folder = out / f"person_{k}" if args.all_people else out
-        paths = _write_lift(folder, kp, lift, frames, video_fps)
-        rows, used = lift.frames, lift.keypoints.confidence[lift.frames] >= args.min_confidence
+        paths = _write_lift(folder, lift, frames, video_fps)
+        rows, used = lift.frames, lift.confidence >= args.min_confidence
         who = f"person {k}: " if args.all_people else ""
+        swapped = ", ".join(f"{name} in {int(f.sum())}" for name, f in lift.swaps.items() if f.any()) or "none"
         print(f"{who}lifted frames {rows[0]}-{rows[-1]} of {kp.num_frames} ({int(used.any(1).sum())} with a point at "
               f"confidence >= {args.min_confidence:g}) at {lift.fps:g} frames/s in {lift.seconds:.1f} s; mean inlier "
-              f"probability of the points used {float(lift.reconstruction.inlier_prob.numpy()[used].mean()):.2f}")
+              f"probability of the points used {float(lift.reconstruction.inlier_prob.numpy()[used].mean()):.2f}; "
+              f"left/right swaps undone: {swapped}")
         for name, p in paths.items():
             print(f"  {name:<12} {p}")
 
 
-def _write_lift(out: Path, kp, lift, frames, video_fps) -> dict:
+def _write_lift(out: Path, lift, frames, video_fps) -> dict:
     """The files of one lift (:func:`~motionprior.pipeline.lift_keypoints`) in ``out``: the 3D
     files and the summary, and with the video's ``frames`` the overlay, turntable and preview."""
     from .outputs import make_output_folder, render_keypoint_views, write_motion, write_preview
@@ -134,7 +136,7 @@ def _write_lift(out: Path, kp, lift, frames, video_fps) -> dict:
 
     res, d, rows = lift.reconstruction, lift.diagnostics, lift.frames
     joints = res.joints3d.double().numpy()
-    pts, conf = kp.points[rows], kp.confidence[rows]
+    pts, conf = lift.points2d, lift.confidence
     fig = summary_figure(joints, res.joint_std.numpy(), pts, conf, lift.fps)
     views = render_keypoint_views(frames[rows], pts, conf, joints, rows) if frames is not None else None
     out = make_output_folder(out)
@@ -328,6 +330,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "--out/person_K (the most frames first)")
     li.add_argument("--first-image-id", type=int, default=None,
                     help="COCO files: the image id of frame 0 (default: the smallest id in the file)")
+    li.add_argument("--keep-labels", action="store_true",
+                    help="lift the left/right labels as given (by default frames where the detector swapped the "
+                         "arms or legs are relabelled first)")
     li.add_argument("--solver", nargs="*", default=[], metavar="KEY=VALUE", help="reconstruction options (ReconstructConfig)")
     li.add_argument("--quiet", action="store_true")
     li.set_defaults(run=cmd_lift)

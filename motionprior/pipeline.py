@@ -16,6 +16,7 @@ import numpy as np
 
 from .io.keypoints2d import Keypoints2D
 from .reconstruct import Reconstruction, ReconstructConfig, reconstruct
+from .reconstruct.swaps import LIMB_GROUPS, find_swaps, relabel
 from .tracker import Track, TrackerConfig, track
 
 
@@ -119,6 +120,11 @@ class KeypointsReconstruction:
         seconds: the time the lift took.
         frames: ``(T,)`` the keypoint row (video frame) of every row of the reconstruction:
             the rows from the first to the last with a point at ``min_confidence`` or above.
+        points2d, confidence: ``(T, J, 2)`` pixels and ``(T, J)``: the points lifted, in those
+            rows, with any left/right swaps undone.
+        swaps: ``{"arms", "legs"}`` -> ``(T,)`` bool, the rows whose labels were swapped back
+            (:func:`~motionprior.reconstruct.swaps.find_swaps`; all False with
+            ``undo_swaps=False``).
     """
 
     keypoints: Keypoints2D
@@ -127,10 +133,14 @@ class KeypointsReconstruction:
     fps: float
     seconds: float
     frames: np.ndarray
+    points2d: np.ndarray
+    confidence: np.ndarray
+    swaps: dict[str, np.ndarray]
 
 
 def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = None, min_confidence: float = 0.2,
-                   fps: float | None = None, image_size: tuple[int, int] | None = None) -> KeypointsReconstruction:
+                   fps: float | None = None, image_size: tuple[int, int] | None = None,
+                   undo_swaps: bool = True) -> KeypointsReconstruction:
     """Lift a 2D detector's keypoints to 3D (no tracking): any file :func:`~motionprior.io.
     keypoint_formats.load_keypoints` reads (motionprior, MediaPipe, COCO, OpenPose) or a
     :class:`~motionprior.io.keypoints2d.Keypoints2D`.
@@ -146,6 +156,8 @@ def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = N
             and after the last such point are left out.
         fps: the points' frame rate where the file does not state it (default: the prior's).
         image_size: ``(height, width)`` where the file does not state it (for the record only).
+        undo_swaps: relabel the frames where the detector swapped left and right arms or legs
+            (:mod:`~motionprior.reconstruct.swaps`) before the lift.
 
     Returns:
         :class:`KeypointsReconstruction`.
@@ -168,9 +180,14 @@ def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = N
                                "to lift (lower min_confidence?)")
     frames = np.arange(seen[0], seen[-1] + 1)  # no made-up motion before the person appears or after they leave
     t0 = time.perf_counter()
-    res, diag = _lift_points(np.asarray(kp.points[frames], dtype=np.float64),
-                             np.asarray(kp.confidence[frames], dtype=np.float64), prior, solver, min_confidence, rate)
-    return KeypointsReconstruction(kp, res, diag, rate, time.perf_counter() - t0, frames)
+    pts = np.asarray(kp.points[frames], dtype=np.float64)
+    conf = np.asarray(kp.confidence[frames], dtype=np.float64)
+    swaps = {name: np.zeros(len(frames), dtype=bool) for name in LIMB_GROUPS}
+    if undo_swaps:  # decided on the points the lift uses, applied to all
+        swaps = find_swaps(np.where((conf >= min_confidence)[..., None], pts, np.nan))
+        pts, conf = relabel(pts, swaps), relabel(conf, swaps)
+    res, diag = _lift_points(pts, conf, prior, solver, min_confidence, rate)
+    return KeypointsReconstruction(kp, res, diag, rate, time.perf_counter() - t0, frames, pts, conf, swaps)
 
 
 def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None = None,
