@@ -23,6 +23,7 @@ detection_sigma: 0.02       # spread of a detected point at confidence 1, share 
 detection_robust: 3.0       # sigmas beyond which a detection's pull flattens (0 = quadratic)
 detection_min_confidence: 0.5  # detected points below this confidence are not used
 detection_restart: 0.1      # refit from the detected pose where two detections are this far off (body heights; 0 = never)
+detection_undo_swaps: true  # relabel frames where the detector swapped left and right arms or legs
 limb_search_steps: 2        # try each arm at -2..2 x limb_search_deg for its upper and lower segment before the fit (0 = off)
 limb_search_deg: 25.0       # degrees between the searched angle offsets
 limb_search_legs: false     # search the legs too (on JHMDB their coarse scores misled the fit)

@@ -47,6 +47,8 @@ class TrackerConfig:
         detection_restart: where at least two confident detections are farther than this share
             of the body height from the fit, the frame is fitted again from the detected pose
             and the fit with the lower objective is kept (0: never).
+        detection_undo_swaps: relabel the frames where the detector swapped left and right
+            arms or legs (:mod:`~motionprior.reconstruct.swaps`) before they guide the fit.
         limb_search_steps: before each frame's fit, each arm (and with ``limb_search_legs``
             each leg) is tried at angle offsets of ``-steps .. steps`` times ``limb_search_deg``
             for its upper and its lower segment (:mod:`~motionprior.tracker.search`; 0: none).
@@ -83,6 +85,7 @@ class TrackerConfig:
     detection_robust: float = 3.0
     detection_min_confidence: float = 0.5
     detection_restart: float = 0.1
+    detection_undo_swaps: bool = True
     limb_search_steps: int = 2
     limb_search_deg: float = 25.0
     limb_search_legs: bool = False

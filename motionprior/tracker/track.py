@@ -106,6 +106,8 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
     if pose.frame >= T:
         raise MotionPriorError(f"the init is for frame {pose.frame}, but the video has {T} frames")
     det = None if detections is None else as_detections(detections, T, (H, W))
+    if det is not None and cfg.detection_undo_swaps:
+        det = det.without_swaps(cfg.detection_min_confidence)
     t0 = time.perf_counter()
     full = torch.as_tensor(complete_pose(pose.points), dtype=torch.float32)
     body_px = float(full[:, 1].max() - full[:, 1].min())

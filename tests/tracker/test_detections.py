@@ -114,3 +114,19 @@ def test_an_openpose_folder_guides_the_tracker_like_the_same_points(tmp_path):
     guided = track(frames, p0, detections=str(tmp_path))
     err = np.linalg.norm(guided.points[-1] - p1, axis=-1).mean()
     assert err < 2.0, err
+
+
+def test_detections_with_swapped_legs_are_relabelled_before_they_guide_the_fit():
+    from motionprior.reconstruct.swaps import LIMB_GROUPS
+    from motionprior.skeleton import LR_SWAP
+
+    frames, p0, _ = _still_video(_pose(2), frames=6)
+    det = np.repeat(p0[None], 6, 0).copy()
+    legs = [JOINT_INDEX[n] for n in LIMB_GROUPS["legs"]]
+    det[np.ix_([2, 3], legs)] = det[np.ix_([2, 3], [LR_SWAP[j] for j in legs])]
+    d = as_detections(det, 6, frames.shape[1:3]).without_swaps(0.5)
+    np.testing.assert_allclose(d.points, np.repeat(p0[None], 6, 0))
+    fixed = track(frames, p0, detections=det)
+    as_given = track(frames, p0, detections=det, detection_undo_swaps=False)
+    err = lambda tr: np.linalg.norm(tr.points[2:4, legs] - p0[legs], axis=-1).max()
+    assert err(fixed) < 1.0 and err(as_given) > 2 * err(fixed) + 1.0, (err(fixed), err(as_given))
