@@ -14,9 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import MotionPriorError
 from .io.keypoints2d import Keypoints2D
 from .reconstruct import Reconstruction, ReconstructConfig, reconstruct
-from .reconstruct.swaps import LIMB_GROUPS, find_swaps, relabel
+from .reconstruct.swaps import LIMB_GROUPS
+from .reconstruct.swaps import undo_swaps as relabel_swaps
 from .tracker import Track, TrackerConfig, track
 
 
@@ -167,7 +169,6 @@ def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = N
         >>> out = mp.lift_keypoints("clip_keypoints/", mp.SnippetPrior.load("prior.pt"), fps=25)  # doctest: +SKIP
         >>> out.reconstruction.save_bvh("clip.bvh")                             # doctest: +SKIP
     """
-    from .errors import MotionPriorError
     from .io.keypoint_formats import load_keypoints
 
     kp = keypoints if isinstance(keypoints, Keypoints2D) else load_keypoints(keypoints, image_size, fps)
@@ -184,8 +185,7 @@ def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = N
     conf = np.asarray(kp.confidence[frames], dtype=np.float64)
     swaps = {name: np.zeros(len(frames), dtype=bool) for name in LIMB_GROUPS}
     if undo_swaps:  # decided on the points the lift uses, applied to all
-        swaps = find_swaps(np.where((conf >= min_confidence)[..., None], pts, np.nan))
-        pts, conf = relabel(pts, swaps), relabel(conf, swaps)
+        pts, conf, swaps = relabel_swaps(pts, conf, min_confidence)
     res, diag = _lift_points(pts, conf, prior, solver, min_confidence, rate)
     return KeypointsReconstruction(kp, res, diag, rate, time.perf_counter() - t0, frames, pts, conf, swaps)
 

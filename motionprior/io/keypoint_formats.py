@@ -53,13 +53,15 @@ from __future__ import annotations
 
 import os
 import re
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
 from ..errors import MotionPriorError
-from ..skeleton import JOINT_NAMES, NUM_JOINTS
-from .keypoints2d import Keypoints2D, landmarks_to_body, load_keypoints_json, mapping_weights, read_json
+from ..skeleton import JOINT_NAMES
+from .keypoints2d import Keypoints2D, keypoints_from_json, landmarks_to_body, mapping_weights, read_json
 from .people import follow_from_box, follow_person, person_tracks
 
 #: COCO's 17 person keypoints, in their index order.
@@ -215,9 +217,10 @@ def _coco_people(data, path: Path, first_image_id: int | None):
 _FRAME_NUMBER = re.compile(r"(\d+)_keypoints\.json$")
 
 
-def _openpose_people(files: list[Path]):
-    """People per frame of OpenPose JSON files (frame = the number in each file's name, or the
-    sorted order where the names have none)."""
+def _openpose_people(files: list[Path], docs: list) -> tuple[list, int]:
+    """People per frame of OpenPose files ``files`` with their JSON content ``docs`` (frame =
+    the number in each file's name, or the sorted order where the names have none), and the
+    keypoint count (25 or 18)."""
     numbers = [_FRAME_NUMBER.search(f.name) for f in files]
     if all(numbers):
         frames = [int(m.group(1)) for m in numbers]
@@ -225,8 +228,7 @@ def _openpose_people(files: list[Path]):
     else:
         frames = list(range(len(files)))
     people = [[] for _ in range(max(frames) + 1)]
-    for f, t in zip(files, frames):
-        data = read_json(f)
+    for f, data, t in zip(files, docs, frames):
         if not isinstance(data, dict) or not isinstance(data.get("people"), list):
             raise MotionPriorError(f"{f}: an OpenPose file is an object with a 'people' list")
         for i, person in enumerate(data["people"]):
@@ -234,8 +236,7 @@ def _openpose_people(files: list[Path]):
                 raise MotionPriorError(f"{f}, people[{i}]: no 'pose_keypoints_2d'")
             kp = _flat_keypoints(person["pose_keypoints_2d"], (25, 18), f"{f}, people[{i}]")
             kp[kp[:, 2] <= 0] = np.nan
-            score = float(np.nanmean(kp[:, 2]) * np.isfinite(kp[:, 2]).sum()) if np.isfinite(kp[:, 2]).any() else 0.0
-            people[t].append((kp, score))
+            people[t].append((kp, float(np.nansum(kp[:, 2]))))
     counts = {kp.shape[0] for frame in people for kp, _ in frame}
     if len(counts) > 1:
         raise MotionPriorError(f"{files[0].parent}: the files mix BODY_25 and COCO-18 keypoints")
@@ -285,27 +286,14 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
     """
     path = Path(path)
     image_size, fps = _check_size_rate(image_size, fps, str(path))
-    many = _several(path, image_size, first_image_id)
-    if many is not None:
-        people, to_body, count, size = many
-        chosen = follow_person(people) if box is None else follow_from_box(people, frame, box, str(path))
-        return _given(*to_body(_stack(chosen, count)), size, fps, str(path))
-    if box is not None:
-        raise MotionPriorError(f"{path}: box picks one of several people in COCO and OpenPose files; this file "
-                               "holds one person per frame")
-    data = read_json(path)
-    if not (isinstance(data, dict) and ("joint_names" in data or "frames" in data)):
-        raise MotionPriorError(
-            f"{path}: not a keypoints file this reads; expected motionprior's points (joint_names, frames), "
-            "MediaPipe Pose (width, height, fps, frames), COCO keypoints (a list of results, or images and "
-            f"annotations) or OpenPose (people); got {_kind(data)}")
-    kp = load_keypoints_json(path)
-    if image_size is not None and kp.image_size != image_size:
-        raise MotionPriorError(f"{path}: the file is for {kp.width}x{kp.height} px frames, but image_size says "
-                               f"{image_size[1]}x{image_size[0]}")
-    if fps is not None and abs(kp.fps - fps) > 1e-3:
-        raise MotionPriorError(f"{path}: the file says {kp.fps:g} frames/s, but fps says {fps:g}")
-    return kp
+    src = _source(path, image_size, first_image_id)
+    if not isinstance(src, _People):
+        if box is not None:
+            raise MotionPriorError(f"{path}: box picks one of several people in COCO and OpenPose files; this file "
+                                   "holds one person per frame")
+        return _single(src, path, image_size, fps)
+    chosen = follow_person(src.people) if box is None else follow_from_box(src.people, frame, box, str(path))
+    return _given(*src.to_body(_stack(chosen, src.count)), src.size, fps, str(path))
 
 
 def load_people(path: str | os.PathLike, image_size: tuple[int, int] | None = None, fps: float | None = None,
@@ -326,36 +314,65 @@ def load_people(path: str | os.PathLike, image_size: tuple[int, int] | None = No
     image_size, fps = _check_size_rate(image_size, fps, str(path))
     if not (isinstance(min_frames, int) and min_frames >= 1):
         raise MotionPriorError(f"{path}: min_frames must be a positive integer; got {min_frames!r}")
-    many = _several(path, image_size, first_image_id)
-    if many is None:
-        return [load_keypoints(path, image_size, fps)]
-    people, to_body, count, size = many
-    return [_given(*to_body(_stack(tr, count)), size, fps, f"{path} (person {k})")
-            for k, tr in enumerate(person_tracks(people, min_frames))]
+    src = _source(path, image_size, first_image_id)
+    if not isinstance(src, _People):
+        return [_single(src, path, image_size, fps)]
+    return [_given(*src.to_body(_stack(tr, src.count)), src.size, fps, f"{path} (person {k})")
+            for k, tr in enumerate(person_tracks(src.people, min_frames))]
 
 
-def _several(path: Path, image_size, first_image_id):
-    """``(people per frame, to_body, keypoint count, image size)`` of a COCO or OpenPose file
-    (or folder), or ``None`` for a file of another kind."""
+@dataclass(frozen=True)
+class _People:
+    """A COCO or OpenPose file: the people of every frame, how their keypoints map onto the
+    body points, how many keypoints each has, and the image size ``(H, W)`` or ``None``."""
+
+    people: list
+    to_body: Callable
+    count: int
+    size: tuple[int, int] | None
+
+
+def _source(path: Path, image_size, first_image_id):
+    """:class:`_People` of a COCO or OpenPose file (or folder), else the file's JSON content."""
     if path.is_dir():
         files = sorted(path.glob("*_keypoints.json")) or sorted(path.glob("*.json"))
         if not files:
             raise MotionPriorError(f"{path}: a keypoints folder must hold OpenPose *_keypoints.json files; found none")
-        people, count = _openpose_people(files)
-        return people, openpose_to_body, count, image_size
+        return _openpose(files, [read_json(f) for f in files], image_size)
     if not path.is_file():
         raise MotionPriorError(f"{path}: no such file or folder")
     data = read_json(path)
     if isinstance(data, dict) and "people" in data:
-        people, count = _openpose_people([path])
-        return people, openpose_to_body, count, image_size
+        return _openpose([path], [data], image_size)
     if isinstance(data, list) or (isinstance(data, dict) and "annotations" in data):
         people, size = _coco_people(data, path, first_image_id)
         if size is not None and image_size is not None and size != image_size:
             raise MotionPriorError(f"{path}: its images are {size[1]}x{size[0]} px, but image_size says "
                                    f"{image_size[1]}x{image_size[0]}")
-        return people, coco_to_body, 17, image_size or size
-    return None
+        return _People(people, coco_to_body, 17, image_size or size)
+    return data
+
+
+def _openpose(files: list[Path], docs: list, image_size) -> _People:
+    people, count = _openpose_people(files, docs)
+    return _People(people, openpose_to_body, count, image_size)
+
+
+def _single(data, path: Path, image_size, fps) -> Keypoints2D:
+    """A one-person file (motionprior's points or MediaPipe) from its content ``data``, checked
+    against the caller's ``image_size`` and ``fps``."""
+    if not (isinstance(data, dict) and ("joint_names" in data or "frames" in data)):
+        raise MotionPriorError(
+            f"{path}: not a keypoints file this reads; expected motionprior's points (joint_names, frames), "
+            "MediaPipe Pose (width, height, fps, frames), COCO keypoints (a list of results, or images and "
+            f"annotations) or OpenPose (people); got {_kind(data)}")
+    kp = keypoints_from_json(data, path)
+    if image_size is not None and kp.image_size != image_size:
+        raise MotionPriorError(f"{path}: the file is for {kp.width}x{kp.height} px frames, but image_size says "
+                               f"{image_size[1]}x{image_size[0]}")
+    if fps is not None and abs(kp.fps - fps) > 1e-3:
+        raise MotionPriorError(f"{path}: the file says {kp.fps:g} frames/s, but fps says {fps:g}")
+    return kp
 
 
 def _kind(data) -> str:

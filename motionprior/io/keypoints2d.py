@@ -403,7 +403,11 @@ def load_keypoints_json(path: str | os.PathLike) -> Keypoints2D:
     """A 2D points file of either kind: MediaPipe Pose output (:func:`load_mediapipe_json`) or
     motionprior's own (:func:`load_points_json`), told apart by its ``joint_names`` key."""
     path = Path(path)
-    data = read_json(path)
+    return keypoints_from_json(read_json(path), path)
+
+
+def keypoints_from_json(data, path: Path) -> Keypoints2D:
+    """:func:`load_keypoints_json` of a file's content ``data`` (read from ``path``)."""
     if isinstance(data, dict) and "joint_names" in data:
         return _points_from_json(data, path)
     return _mediapipe_from_json(data, path)

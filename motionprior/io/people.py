@@ -17,21 +17,25 @@ from ..errors import MotionPriorError
 FORGET_AFTER = 30
 
 
-def _distance(a: np.ndarray, b: np.ndarray) -> float:
-    """Median pixel distance between the keypoints ``(L, 3)`` found in both."""
+def median_distance(a: np.ndarray, b: np.ndarray, min_shared: int = 1) -> float:
+    """Median pixel distance between the points ``(L, 2 | 3)`` (``u, v`` first; rows with a
+    NaN are not found) found in both; ``inf`` where fewer than ``min_shared`` are."""
     both = np.isfinite(a).all(1) & np.isfinite(b).all(1)
-    return float(np.median(np.linalg.norm(a[both, :2] - b[both, :2], axis=1))) if both.any() else np.inf
+    if both.sum() < max(1, min_shared):
+        return np.inf
+    return float(np.median(np.linalg.norm(a[both, :2] - b[both, :2], axis=1)))
 
 
-def _size(kp: np.ndarray) -> float:
-    """The larger side of the box around the keypoints ``(L, 3)`` found, pixels."""
+def box_size(kp: np.ndarray) -> float:
+    """The larger side of the box around the points ``(L, 2 | 3)`` found, pixels (0 for fewer
+    than two)."""
     ok = np.isfinite(kp).all(1)
     return float(np.ptp(kp[ok, :2], axis=0).max()) if ok.sum() > 1 else 0.0
 
 
 def _gate(last: np.ndarray, since: int) -> float:
     """How far (pixels) a person last seen ``since`` frames ago as ``last`` may have moved."""
-    return min(1.0, 0.2 + 0.05 * since) * max(_size(last), 1.0)
+    return min(1.0, 0.2 + 0.05 * since) * max(box_size(last), 1.0)
 
 
 def follow_person(people: list, last: np.ndarray | None = None) -> list[np.ndarray | None]:
@@ -51,8 +55,8 @@ def follow_person(people: list, last: np.ndarray | None = None) -> list[np.ndarr
         if cands and last is None:
             pick = max(cands, key=lambda c: c[1])[0]
         elif cands:
-            near = min(cands, key=lambda c: _distance(c[0], last))[0]
-            if _distance(near, last) <= _gate(last, since):
+            near = min(cands, key=lambda c: median_distance(c[0], last))[0]
+            if median_distance(near, last) <= _gate(last, since):
                 pick = near
         if pick is not None:
             last, since = pick, 0
@@ -110,7 +114,7 @@ def person_tracks(people: list, min_frames: int = 1) -> list[list[np.ndarray | N
     tracks: list[dict] = []  # {"last", "since", "picks": {t: keypoints}}
     for t, cands in enumerate(people):
         live = [k for k, tr in enumerate(tracks) if t - tr["seen"] <= FORGET_AFTER]
-        pairs = sorted((_distance(c[0], tracks[k]["last"]), i, k) for i, c in enumerate(cands) for k in live)
+        pairs = sorted((median_distance(c[0], tracks[k]["last"]), i, k) for i, c in enumerate(cands) for k in live)
         used_c, used_k = set(), set()
         for d, i, k in pairs:
             if i in used_c or k in used_k or d > _gate(tracks[k]["last"], t - tracks[k]["seen"]):

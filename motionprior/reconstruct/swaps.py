@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..io.people import box_size, median_distance
 from ..skeleton import JOINT_INDEX, LR_SWAP
 
 #: The limb pairs decided apart: a detector often swaps the legs and not the arms.
@@ -30,8 +31,7 @@ LIMB_GROUPS: dict[str, tuple[str, ...]] = {
 
 def _size(points: np.ndarray) -> float:
     """Median over frames of the larger side of the points' box, pixels."""
-    ok = np.isfinite(points).all(-1)
-    sizes = [np.ptp(p[o], axis=0).max() for p, o in zip(points, ok) if o.sum() > 1]
+    sizes = [box_size(p) for p in points if np.isfinite(p).all(-1).sum() > 1]
     return float(np.median(sizes)) if sizes else 1.0
 
 
@@ -43,14 +43,8 @@ def _moves(before: tuple[np.ndarray, np.ndarray], after: tuple[np.ndarray, np.nd
     """``(2, 2)`` median distance of the points ``(n, 2)`` from each labelling of one frame to
     each of the next; all 0 (no preference) where any pair shares fewer than
     :data:`MIN_SHARED` points, so that a gap never makes a change of labels free."""
-    out = np.zeros((2, 2))
-    for a in (0, 1):
-        for b in (0, 1):
-            both = np.isfinite(before[a]).all(-1) & np.isfinite(after[b]).all(-1)
-            if both.sum() < MIN_SHARED:
-                return np.zeros((2, 2))
-            out[a, b] = np.median(np.linalg.norm(before[a][both] - after[b][both], axis=-1))
-    return out
+    out = np.array([[median_distance(before[a], after[b], MIN_SHARED) for b in (0, 1)] for a in (0, 1)])
+    return out if np.isfinite(out).all() else np.zeros((2, 2))
 
 
 def find_swaps(points, price: float = 0.02) -> dict[str, np.ndarray]:
@@ -109,12 +103,15 @@ def relabel(values, swaps: dict[str, np.ndarray]) -> np.ndarray:
     return out
 
 
-def undo_swaps(points, confidence=None, price: float = 0.02):
-    """``points`` (and ``confidence``) with the frames of :func:`find_swaps` relabelled.
+def undo_swaps(points, confidence=None, min_confidence: float = 0.0, price: float = 0.02):
+    """``points`` (and ``confidence``) with the frames of :func:`find_swaps` relabelled, the
+    swaps found on the points of at least ``min_confidence`` (all, without ``confidence``).
 
     Returns:
         ``(points (T, J, 2), confidence (T, J) or None, swaps)``, ``swaps`` as
         :func:`find_swaps` returns it.
     """
-    swaps = find_swaps(points, price)
-    return relabel(points, swaps), None if confidence is None else relabel(confidence, swaps), swaps
+    p = np.asarray(points, dtype=np.float64)
+    seen = p if confidence is None else np.where((np.asarray(confidence) >= min_confidence)[..., None], p, np.nan)
+    swaps = find_swaps(seen, price)
+    return relabel(p, swaps), None if confidence is None else relabel(confidence, swaps), swaps

@@ -38,12 +38,12 @@ class Detections:
         """These detections with the frames where left and right arms or legs were swapped
         relabelled (:func:`~motionprior.reconstruct.swaps.find_swaps`, on the points of at
         least ``min_confidence``)."""
-        from ..reconstruct.swaps import find_swaps, relabel
+        from ..reconstruct.swaps import undo_swaps
 
-        swaps = find_swaps(np.where((self.confidence >= min_confidence)[..., None], self.points, np.nan))
+        points, confidence, swaps = undo_swaps(self.points, self.confidence, min_confidence)
         if not any(f.any() for f in swaps.values()):
             return self
-        return Detections(relabel(self.points, swaps).astype(np.float32), relabel(self.confidence, swaps).astype(np.float32))
+        return Detections(points.astype(np.float32), confidence.astype(np.float32))
 
     def prediction(self, t: int, body_height_px: float, cfg: TrackerConfig) -> Prediction | None:
         """The pull toward frame ``t``'s detections, or ``None`` when it has no usable point.
