@@ -102,12 +102,12 @@ def cmd_lift(args) -> None:
     if args.all_people and args.box:
         raise MotionPriorError("--all-people lifts everyone; --box picks one person: give one of them")
     if args.all_people:
-        people = load_people(source, fps=args.fps, first_image_id=args.first_image_id)
+        people = load_people(source, fps=args.fps, first_image_id=args.first_image_id, entry=args.entry)
         if not people:
             raise MotionPriorError(f"{source}: nobody is seen in 11 frames or more")
     else:
         people = [load_keypoints(source, fps=args.fps, first_image_id=args.first_image_id,
-                                 box=_box(args.box) if args.box else None, frame=args.frame)]
+                                 box=_box(args.box) if args.box else None, frame=args.frame, entry=args.entry)]
     frames, video_fps = _lift_video(args.video, people[0]) if args.video else (None, None)
     fps = people[0].fps or video_fps
     if fps is None and not args.quiet:
@@ -286,7 +286,8 @@ def _video_options(p, tracker_help: str = "tracker options (TrackerConfig)") -> 
     p.add_argument("--tracker", nargs="*", default=[], metavar="KEY=VALUE", help=tracker_help)
     p.add_argument("--detections", default=None, metavar="FILE",
                    help="2D detections of every frame for the tracker to favour: MediaPipe Pose JSON, "
-                        "detections.json of `motionprior detect`, COCO keypoints JSON or an OpenPose folder")
+                        "detections.json of `motionprior detect`, COCO / AlphaPose / MMPose keypoints JSON, an "
+                        "OpenPose folder or a VideoPose3D .npz (every format `motionprior lift` reads)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
@@ -307,12 +308,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--tensorboard", default=None, metavar="DIR",
                    help="also log per-frame and per-snippet scalars, components and images to DIR")
     r.set_defaults(run=cmd_reconstruct)
-    li = sub.add_parser("lift", help="2D keypoints (COCO, OpenPose, MediaPipe, motionprior) -> 3D motion and BVH",
+    li = sub.add_parser("lift", help="2D keypoints (COCO, AlphaPose, MMPose, OpenPose, VideoPose3D, MediaPipe) -> 3D "
+                                     "motion and BVH",
                         description="Lift a 2D detector's keypoints to 3D without tracking; write motion3d.npz, "
                                     "motion3d.json, motion.bvh and summary.png to --out (with --video also "
                                     "overlay.mp4, turntable.mp4 and preview.jpg).")
     li.add_argument("keypoints", help="motionprior detections.json / track.json, MediaPipe Pose JSON, COCO keypoints "
-                                      "JSON (results or annotations), or an OpenPose folder of *_keypoints.json")
+                                      "JSON (results, AlphaPose results or annotations; COCO-17, Halpe-26, "
+                                      "COCO-WholeBody, Halpe-136), MMPose predictions JSON, an OpenPose folder of "
+                                      "*_keypoints.json, or a VideoPose3D .npz (data_2d_custom_*.npz or Detectron2's)")
     li.add_argument("--prior", required=True, help="a SnippetPrior checkpoint (motionprior fit-prior)")
     li.add_argument("--out", required=True, help="output folder")
     li.add_argument("--fps", type=float, default=None,
@@ -330,6 +334,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "--out/person_K (the most frames first)")
     li.add_argument("--first-image-id", type=int, default=None,
                     help="COCO files: the image id of frame 0 (default: the smallest id in the file)")
+    li.add_argument("--entry", default=None,
+                    help="VideoPose3D dataset files with several videos: the one to lift")
     li.add_argument("--keep-labels", action="store_true",
                     help="lift the left/right labels as given (by default frames where the detector swapped the "
                          "arms or legs are relabelled first)")

@@ -273,3 +273,24 @@ def test_cli_lift_writes_the_motion_and_refuses_bad_input(prior, clip, tmp_path,
                                                  (160, 200), 30.0)))
     assert cli(["lift", str(track_file), "--prior", str(ckpt), "--out", str(out), "--fps", "24", "--quiet"]) == 2
     assert "says 30 frames/s, but fps says 24" in capsys.readouterr().err
+
+
+def test_cli_lift_reads_a_videopose3d_dataset_file(prior, clip, tmp_path, capsys):
+    _, vid = clip
+    rows = _coco_results(vid.points2d, score=1.0)
+    coco = np.array([r["keypoints"] for r in rows]).reshape(len(rows), 17, 3)[..., :2].astype(np.float32)
+    npz = tmp_path / "data_2d_custom_mine.npz"
+    np.savez_compressed(npz, positions_2d={"a.mp4": {"custom": [coco]}, "b.mp4": {"custom": [coco[:12]]}},
+                        metadata={"layout_name": "coco", "video_metadata": {"a.mp4": {"w": 200, "h": 160},
+                                                                            "b.mp4": {"w": 200, "h": 160}}})
+    ckpt = prior.save(tmp_path / "prior.pt")
+    assert cli(["lift", str(npz), "--prior", str(ckpt), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert "name one with entry= (motionprior lift --entry)" in capsys.readouterr().err
+    assert cli(["lift", str(npz), "--prior", str(ckpt), "--out", str(tmp_path / "o"), "--entry", "a.mp4", "--fps", "24",
+                "--quiet"]) == 0
+    json_file = tmp_path / "coco.json"
+    json_file.write_text(json.dumps(rows))
+    assert cli(["lift", str(json_file), "--prior", str(ckpt), "--out", str(tmp_path / "c"), "--fps", "24", "--quiet"]) == 0
+    a, c = np.load(tmp_path / "o" / "motion3d.npz"), np.load(tmp_path / "c" / "motion3d.npz")
+    assert a["joints3d"].shape == (vid.num_frames, 20, 3)
+    np.testing.assert_allclose(a["joints3d"], c["joints3d"], atol=1e-4)   # the same points, the same lift

@@ -89,8 +89,9 @@ def as_detections(detections, num_frames: int, image_size: tuple[int, int]) -> D
         detections: a :class:`~motionprior.io.keypoints2d.Keypoints2D` (from
             :func:`~motionprior.io.keypoints2d.load_mediapipe_json` or
             :func:`motionprior.detect.detect_video`), the path of a 2D points file (MediaPipe
-            Pose output, ``detections.json`` of ``motionprior detect``, COCO keypoints JSON or
-            OpenPose output: :func:`~motionprior.io.keypoint_formats.load_keypoints`), or
+            Pose output, ``detections.json`` of ``motionprior detect``, COCO, AlphaPose or MMPose
+            keypoints JSON, OpenPose output or a VideoPose3D ``.npz``:
+            :func:`~motionprior.io.keypoint_formats.load_keypoints`), or
             a ``(T, J, 2)`` array of pixels with NaN for missing points (confidence 1 elsewhere).
             Row ``t`` is video frame ``t``.
 

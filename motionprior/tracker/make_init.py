@@ -74,8 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--from-mediapipe", "--from-keypoints", dest="from_mediapipe", metavar="FILE",
-                     help="a 2D keypoints file: MediaPipe Pose JSON, motionprior's detections.json, COCO "
-                          "keypoints JSON, or OpenPose JSON (a file or a folder of per-frame files)")
+                     help="a 2D keypoints file: MediaPipe Pose JSON, motionprior's detections.json, COCO, "
+                          "AlphaPose or MMPose keypoints JSON, OpenPose JSON (a file or a folder of per-frame "
+                          "files), or a VideoPose3D .npz")
     src.add_argument("--points", metavar="TEXT",
                      help='points as "name=u,v name=u,v ..." in pixels, e.g. "pelvis=160,120 neck=160,60"; '
                           f"names: {' '.join(JOINT_NAMES)}")

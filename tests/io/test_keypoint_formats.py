@@ -1,4 +1,4 @@
-"""COCO-17 and OpenPose keypoints onto the body points, their files, and the person followed."""
+"""Keypoint files (COCO, AlphaPose, MMPose, OpenPose, VideoPose3D) onto the body points, and the person followed."""
 
 import json
 
@@ -8,7 +8,9 @@ import pytest
 from motionprior import JOINT_NAMES, MotionPriorError
 from motionprior.io.keypoint_formats import (COCO_KEYPOINTS, OPENPOSE_BODY25, OPENPOSE_COCO18, coco_to_body,
                                              load_keypoints, openpose_to_body)
+from motionprior.io.keypoint_layouts import COCO_WHOLEBODY_KEYPOINTS, HALPE26_KEYPOINTS, LAYOUTS
 from motionprior.io.keypoints2d import points_json
+from tests.io.test_keypoint_layouts import layout_from_body
 
 J = {n: i for i, n in enumerate(JOINT_NAMES)}
 
@@ -81,7 +83,7 @@ def test_openpose_body25_has_toes_and_treats_zero_confidence_as_missing():
 def test_bad_keypoint_arrays_are_refused():
     with pytest.raises(MotionPriorError, match=r"\(T, L, 2\) or \(T, L, 3\).*got \(4, 18, 3\)"):
         coco_to_body(np.zeros((4, 18, 3)))
-    with pytest.raises(MotionPriorError, match="L in \\[25, 18\\]"):
+    with pytest.raises(MotionPriorError, match="L in \\[18, 25, 60, 67\\]"):
         openpose_to_body(np.zeros((2, 17, 3)))
 
 
@@ -189,7 +191,7 @@ def test_motionprior_files_still_load_and_must_agree(tmp_path):
 @pytest.mark.parametrize("content, match", [
     ('{"foo": 1}', "not a keypoints file this reads.*COCO.*OpenPose.*got an object with keys \\['foo'\\]"),
     ('"text"', "got a JSON str"),
-    ('[{"image_id": 0, "keypoints": [1, 2]}]', "17 points; got \\(2,\\) values"),
+    ('[{"image_id": 0, "keypoints": [1, 2]}]', "17, 26, 133 or 136 points; got \\(2,\\) values"),
     ('[{"keypoints": []}]', "entry 0: expected"),
     ('{"people": [{"face": []}]}', "no 'pose_keypoints_2d'"),
     ("not json", "not valid JSON"),
@@ -236,3 +238,111 @@ def test_load_people_follows_everyone_and_drops_the_briefly_seen(tmp_path):
     assert len(load_people(p, min_frames=1)) == 3
     with pytest.raises(MotionPriorError, match="min_frames must be a positive integer"):
         load_people(p, min_frames=0)
+
+
+def test_alphapose_results_name_frames_by_file_and_read_halpe26(tmp_path):
+
+    pts = _body(T=3)
+    kp = layout_from_body(pts, HALPE26_KEYPOINTS)
+    rows = [{"image_id": f"{t + 4}.jpg", "category_id": 1, "keypoints": kp[t].reshape(-1).tolist(), "score": 2.1,
+             "box": [0, 0, 10, 10], "idx": 1} for t in (2, 0)]          # no entry for "5.jpg"
+    p = tmp_path / "alphapose-results.json"
+    p.write_text(json.dumps(rows))
+    got = load_keypoints(p)
+    assert got.num_frames == 3 and np.isnan(got.points[1]).all()
+    np.testing.assert_allclose(got.points[2, J["l_toe"]], pts[2, J["l_toe"]], atol=1e-4)   # Halpe has toes
+    assert np.isnan(got.points[0, J["l_hand"]]).all()
+    p.write_text(json.dumps([{"image_id": "frame.jpg", "keypoints": kp[0].reshape(-1).tolist()}]))
+    with pytest.raises(MotionPriorError, match="holds no frame number"):
+        load_keypoints(p)
+    p.write_text(json.dumps([{"image_id": 0, "keypoints": kp[0].reshape(-1).tolist()},
+                             {"image_id": 1, "keypoints": _coco_from(pts)[1].reshape(-1).tolist()}]))
+    with pytest.raises(MotionPriorError, match=r"mix keypoint counts \[17, 26\]"):
+        load_keypoints(p)
+
+
+def test_mmpose_predictions_of_a_video_and_of_an_image(tmp_path):
+
+    pts = _body(T=3)
+    kp = layout_from_body(pts, COCO_WHOLEBODY_KEYPOINTS, conf=0.8)
+    frames = [{"frame_id": t + 1, "instances": [
+        {"keypoints": kp[t, :, :2].tolist(), "keypoint_scores": kp[t, :, 2].tolist(), "bbox": [[0, 0, 9, 9]],
+         "bbox_score": 0.9}]} for t in range(3)]
+    frames[1]["instances"] = []                                          # nobody in the second frame
+    p = tmp_path / "results_clip.json"
+    p.write_text(json.dumps({"meta_info": {"dataset_name": "coco_wholebody"}, "instance_info": frames}))
+    got = load_keypoints(p, fps=30)
+    assert got.num_frames == 3 and np.isnan(got.points[1]).all()
+    np.testing.assert_allclose(got.points[2, J["r_hand"]], pts[2, J["r_hand"]], atol=1e-4)   # WholeBody has hands
+    assert np.allclose(got.confidence[0, J["r_hand"]], 0.8)
+    p.write_text(json.dumps(frames[:1]))                                 # the older demo: a bare list
+    np.testing.assert_allclose(load_keypoints(p).points[0], got.points[0])
+    p.write_text(json.dumps({"instance_info": frames[0]["instances"]}))  # one image
+    assert load_keypoints(p).num_frames == 1
+    frames[0]["instances"][0]["keypoint_scores"] = [0.5]
+    p.write_text(json.dumps(frames))
+    with pytest.raises(MotionPriorError, match=r"frame_id 1, instance 0: keypoints must be \[\[u, v\], \.\.\.\]"):
+        load_keypoints(p)
+
+
+def test_openpose_hands_are_read_when_written(tmp_path):
+
+    pts = _body(T=1)
+    kp = layout_from_body(pts, LAYOUTS["body25_hands"])[0]
+    person = {"pose_keypoints_2d": kp[:25].reshape(-1).tolist(), "hand_left_keypoints_2d": kp[25:46].reshape(-1).tolist(),
+              "hand_right_keypoints_2d": kp[46:].reshape(-1).tolist()}
+    p = tmp_path / "clip_000000000000_keypoints.json"
+    p.write_text(json.dumps({"people": [person]}))
+    np.testing.assert_allclose(load_keypoints(p).points[0, J["l_hand"]], pts[0, J["l_hand"]], atol=1e-4)
+    person["hand_left_keypoints_2d"] = [1.0, 2.0]
+    p.write_text(json.dumps({"people": [person]}))
+    with pytest.raises(MotionPriorError, match="hand_left_keypoints_2d: keypoints must be a flat list"):
+        load_keypoints(p)
+
+
+def test_videopose3d_dataset_file_picks_its_video(tmp_path):
+    pts = _body(T=4)
+    coco = _coco_from(pts)[..., :2].astype(np.float32)
+    p = tmp_path / "data_2d_custom_myvideos.npz"
+    meta = {"layout_name": "coco", "num_joints": 17, "video_metadata": {"a.mp4": {"w": 640, "h": 480},
+                                                                        "b.mp4": {"w": 320, "h": 240}}}
+    np.savez_compressed(p, positions_2d={"a.mp4": {"custom": [coco]}, "b.mp4": {"custom": [coco + 1]}}, metadata=meta)
+    with pytest.raises(MotionPriorError, match=r"holds 2 videos \['a.mp4', 'b.mp4'\]; name one with entry="):
+        load_keypoints(p)
+    got = load_keypoints(p, entry="b.mp4", fps=50)
+    assert got.image_size == (240, 320) and got.num_frames == 4 and np.all(got.confidence[:, J["l_knee"]] == 1)
+    np.testing.assert_allclose(got.points[:, J["l_knee"]], pts[:, J["l_knee"]] + 1, atol=1e-3)
+    with pytest.raises(MotionPriorError, match="no video 'c.mp4'"):
+        load_keypoints(p, entry="c.mp4")
+    with pytest.raises(MotionPriorError, match="entry names a video of a VideoPose3D"):
+        load_keypoints(tmp_path / "x.json", entry="a.mp4")
+    np.savez_compressed(p, positions_2d={"a": {"custom": [coco]}}, metadata={"layout_name": "h36m"})
+    with pytest.raises(MotionPriorError, match="layout 'h36m'.*COCO layout only"):
+        load_keypoints(p)
+
+
+def test_detectron2_video_file_follows_the_person(tmp_path):
+    pts = _body(T=3)
+    coco = _coco_from(pts)
+    boxes, keypoints = np.empty((3, 2), object), np.empty((3, 2), object)
+    for t in range(3):
+        boxes[t, 0], keypoints[t, 0] = [], []
+        if t == 1:
+            boxes[t, 1], keypoints[t, 1] = [], []                         # nobody detected
+            continue
+        k = np.stack([coco[t, :, 0], coco[t, :, 1], np.zeros(17), np.full(17, 0.03)])   # x, y, logit, prob
+        decoy = k.copy()
+        decoy[0] += 400.0
+        boxes[t, 1] = np.array([[0, 0, 9, 9, 0.8], [0, 0, 9, 9, 0.99]])
+        keypoints[t, 1] = np.stack([k, decoy])
+    p = tmp_path / "clip.mp4.npz"
+    np.savez_compressed(p, boxes=boxes, segments=[None] * 3, keypoints=keypoints, metadata={"w": 640, "h": 480})
+    got = load_keypoints(p, box=(pts[0, :, 0].min() - 1, 0, pts[0, :, 0].max() + 1, 1000), frame=0)
+    assert got.image_size == (480, 640) and np.isnan(got.points[1]).all()
+    np.testing.assert_allclose(got.points[[0, 2], J["r_wrist"]], pts[[0, 2], J["r_wrist"]], atol=1e-4)
+    assert np.all(got.confidence[[0, 2], J["r_wrist"]] == 1.0)           # the heatmap peaks are not probabilities
+    default = load_keypoints(p)                                          # the surer box: the decoy
+    np.testing.assert_allclose(default.points[0, J["r_wrist"]], pts[0, J["r_wrist"]] + [400, 0], atol=1e-4)
+    np.savez(p, foo=np.zeros(3))
+    with pytest.raises(MotionPriorError, match=r"not a VideoPose3D keypoints file.*\['foo'\]"):
+        load_keypoints(p)
