@@ -117,15 +117,18 @@ def cmd_lift(args) -> None:
                               fps=fps, undo_swaps=not args.keep_labels)
         folder = out / f"person_{k}" if args.all_people else out
         paths = _write_lift(folder, lift, frames, video_fps)
-        rows, used = lift.frames, lift.confidence >= args.min_confidence
-        who = f"person {k}: " if args.all_people else ""
-        swapped = ", ".join(f"{name} in {int(f.sum())}" for name, f in lift.swaps.items() if f.any()) or "none"
-        print(f"{who}lifted frames {rows[0]}-{rows[-1]} of {kp.num_frames} ({int(used.any(1).sum())} with a point at "
-              f"confidence >= {args.min_confidence:g}) at {lift.fps:g} frames/s in {lift.seconds:.1f} s; mean inlier "
-              f"probability of the points used {float(lift.reconstruction.inlier_prob.numpy()[used].mean()):.2f}; "
-              f"left/right swaps undone: {swapped}")
-        for name, p in paths.items():
-            print(f"  {name:<12} {p}")
+        _report_lift(lift, kp.num_frames, args.min_confidence, paths, f"person {k}: " if args.all_people else "")
+
+
+def _report_lift(lift, num_frames: int, min_confidence: float, paths: dict, who: str = "") -> None:
+    rows, used = lift.frames, lift.confidence >= min_confidence
+    swapped = ", ".join(f"{name} in {int(f.sum())}" for name, f in lift.swaps.items() if f.any()) or "none"
+    print(f"{who}lifted frames {rows[0]}-{rows[-1]} of {num_frames} ({int(used.any(1).sum())} with a point at "
+          f"confidence >= {min_confidence:g}) at {lift.fps:g} frames/s in {lift.seconds:.1f} s; mean inlier "
+          f"probability of the points used {float(lift.reconstruction.inlier_prob.numpy()[used].mean()):.2f}; "
+          f"left/right swaps undone: {swapped}")
+    for name, p in paths.items():
+        print(f"  {name:<12} {p}")
 
 
 def _write_lift(out: Path, lift, frames, video_fps) -> dict:
@@ -214,13 +217,12 @@ def cmd_track(args) -> None:
 def cmd_detect(args) -> None:
     import numpy as np
 
-    from .atomic import atomic_write, atomic_write_json
+    from .atomic import atomic_write_json
     from .detect import detect_video
     from .io.keypoints2d import points_json
     from .io.video import read_video
     from .outputs import check_writable
     from .tracker.init import init_from_keypoints
-    from .skeleton import JOINT_NAMES
 
     box = _box(args.box) if args.box else None
     frames, fps = read_video(_exists(args.video, "video"), max_frames=args.max_frames)
@@ -228,26 +230,24 @@ def cmd_detect(args) -> None:
         raise MotionPriorError(f"--frame {args.frame} is outside {args.video}, which has {len(frames)} frames "
                                f"(0..{len(frames) - 1})")
     out = check_writable(args.out)
+    prior = None
+    if args.prior:  # a bad checkpoint is found before the detection runs
+        from .prior import SnippetPrior
+
+        prior = SnippetPrior.load(_exists(args.prior, "prior"))
     kp = detect_video(frames, progress=not args.quiet, box=box, start=args.frame if box is not None else 0)
     init = init_from_keypoints(kp, frame=args.frame, min_confidence=args.min_confidence)
     doc = points_json(kp.points, kp.confidence, range(kp.num_frames), (kp.height, kp.width), fps,
                       detector="mediapipe pose 0.10.21 (pose_landmark_full)")
     written = [atomic_write_json(out / "detections.json", doc), atomic_write_json(out / "init.json", init, indent=1)]
-    if args.prior:
-        from .prior import SnippetPrior
-        from .reconstruct import reconstruct
-
-        prior = SnippetPrior.load(_exists(args.prior, "prior"))
-        res = reconstruct(kp.points, prior, confidence=np.where(kp.confidence >= args.min_confidence, kp.confidence, 0),
-                          fps=fps)
-        joints = res.joints3d.numpy()
-        written.append(atomic_write(out / "motion3d_detector.npz", lambda t: np.savez_compressed(
-            t, joints3d=joints, joint_std=res.joint_std.numpy(), joint_names=np.array(JOINT_NAMES)), suffix=".npz"))
-        res.save_bvh(out / "motion_detector.bvh", fps=fps)
-        written.append(out / "motion_detector.bvh")
     print(f"detected a person in {int(np.isfinite(kp.points).all(-1).any(-1).sum())} of {kp.num_frames} frames")
     for p in written:
         print(f"  {p}")
+    if prior is not None:  # the same lift as `motionprior lift detections.json --video VIDEO`
+        from .pipeline import lift_keypoints
+
+        lift = lift_keypoints(kp, prior, fps=fps)
+        _report_lift(lift, kp.num_frames, 0.2, _write_lift(out, lift, frames, fps))
 
 
 def _box(text: str) -> list[float]:
@@ -363,15 +363,17 @@ def build_parser() -> argparse.ArgumentParser:
     t.set_defaults(run=cmd_track)
     e = sub.add_parser("detect", help="MediaPipe 2D detection (motionprior[detect]): init.json, detections, optional lift",
                        description="Detect the 20 body points in every frame with MediaPipe Pose; write "
-                                   "detections.json and a frame-1 init.json, and with --prior lift the detector-only "
-                                   "track to motion3d_detector.npz and motion_detector.bvh.")
+                                   "detections.json and a frame-1 init.json, and with --prior lift the detections "
+                                   "as `motionprior lift` does (motion3d.npz, motion3d.json, motion.bvh, summary.png, "
+                                   "overlay.mp4, turntable.mp4, preview.jpg).")
     e.add_argument("video")
     e.add_argument("--out", required=True)
     e.add_argument("--frame", type=int, default=0, help="frame of the init file")
     e.add_argument("--box", default=None, metavar="X0,Y0,X1,Y1",
                    help="pixels around the person to detect at --frame, for videos with several people: "
                         "detection starts there and follows that person (earlier frames are left empty)")
-    e.add_argument("--min-confidence", type=float, default=0.5)
+    e.add_argument("--min-confidence", type=float, default=0.5,
+                   help="the init's points: those at least this confident (the lift uses lift's 0.2)")
     e.add_argument("--prior", default=None, help="a SnippetPrior checkpoint: also lift the detections to 3D")
     e.add_argument("--max-frames", type=int, default=None)
     e.add_argument("--quiet", action="store_true")

@@ -294,3 +294,30 @@ def test_cli_lift_reads_a_videopose3d_dataset_file(prior, clip, tmp_path, capsys
     a, c = np.load(tmp_path / "o" / "motion3d.npz"), np.load(tmp_path / "c" / "motion3d.npz")
     assert a["joints3d"].shape == (vid.num_frames, 20, 3)
     np.testing.assert_allclose(a["joints3d"], c["joints3d"], atol=1e-4)   # the same points, the same lift
+
+
+def test_cli_detect_with_a_prior_lifts_as_lift_does(prior, clip, tmp_path, monkeypatch, capsys):
+    """``detect --prior`` (its detector replaced by the clip's true points) writes what ``lift``
+    writes for its detections.json and the video."""
+    import motionprior.detect as det
+    from motionprior.io.keypoints2d import Keypoints2D
+
+    _, vid = clip
+    T = vid.num_frames
+    conf = np.where(np.arange(20) % 7 == 3, 0.1, 0.9) * np.ones((T, 1))   # a few unsure points
+    found = Keypoints2D(vid.points2d.astype(np.float32), conf.astype(np.float32), 200, 160, 24.0, "stub")
+    monkeypatch.setattr(det, "detect_video", lambda frames, **kw: found)
+    video = write_video(tmp_path / "clip.mp4", vid.frames, 24.0)
+    ckpt = prior.save(tmp_path / "prior.pt")
+    assert cli(["detect", str(video), "--out", str(tmp_path / "d"), "--prior", str(ckpt), "--quiet"]) == 0
+    assert f"lifted frames 0-{T - 1} of {T}" in capsys.readouterr().out
+    for name in ("detections.json", "init.json", "motion3d.npz", "motion3d.json", "motion.bvh", "summary.png",
+                 "overlay.mp4", "turntable.mp4", "preview.jpg"):
+        assert (tmp_path / "d" / name).stat().st_size > 0, name
+    assert cli(["lift", str(tmp_path / "d" / "detections.json"), "--prior", str(ckpt), "--out", str(tmp_path / "l"),
+                "--quiet"]) == 0
+    a, b = np.load(tmp_path / "d" / "motion3d.npz"), np.load(tmp_path / "l" / "motion3d.npz")
+    np.testing.assert_allclose(a["joints3d"], b["joints3d"], atol=1e-4)
+    assert cli(["detect", str(video), "--out", str(tmp_path / "e"), "--prior", str(tmp_path / "none.pt"),
+                "--quiet"]) == 2
+    assert "none.pt" in capsys.readouterr().err and not (tmp_path / "e" / "detections.json").exists()
