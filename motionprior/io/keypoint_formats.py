@@ -10,8 +10,10 @@ File formats read by :func:`load_keypoints` (and :func:`load_people`):
   also **AlphaPose**'s ``alphapose-results.json``, whose ``image_id`` is a file name: its frame
   is the last number in the name (``"12.jpg"`` is frame 12). A COCO **annotation** file
   (``{"images", "annotations"}``; ``v`` flags 0 / 1 / 2, where 0 is "not labelled" and becomes
-  missing) is read too. Frame ``t`` is image id ``first_image_id + t`` (default: the smallest
-  image id in the file, so a file whose first frames have no person must say where it starts).
+  missing) is read too. Frame ``t`` is image id ``first_image_id + t``. By default that is the
+  smallest image id in the file (so a file whose first frames have no person must say where it
+  starts), except for names that are a bare number (``"0.jpg"``, AlphaPose's names of a video's
+  frames, which it leaves out where nobody is found): those start at 0.
 - **MMPose** predictions (``--save-predictions``, ``MMPoseInferencer(pred_out_dir=...)``): a
   list of ``{"frame_id", "instances": [{"keypoints": [[u, v], ...], "keypoint_scores"}]}``,
   optionally inside ``{"meta_info", "instance_info"}``. Frame ``t`` is ``frame_id`` minus the
@@ -91,7 +93,7 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
             does must agree).
         fps: frames per second, likewise.
         first_image_id: COCO only: the image id (or AlphaPose frame number) of frame 0
-            (default: the smallest in the file).
+            (default: the smallest in the file; 0 for AlphaPose's ``"<t>.jpg"`` names).
         box, frame: for files with several people: ``(x0, y0, x1, y1)`` pixels; the person
             followed (forward and backward) is the one of frame ``frame`` with the most
             keypoints inside it. By default, the first frame's most confident.

@@ -100,7 +100,9 @@ def coco_people(data, path: Path, first_image_id: int | None):
         raise MotionPriorError(f"{path}: no keypoint entries")
     if len(named) > 1:
         raise MotionPriorError(f"{path}: image ids mix numbers and file names")
-    start = min(ids) if first_image_id is None else int(first_image_id)
+    # AlphaPose on a video names frame t "t.jpg" and leaves out frames with nobody: 0 is the first
+    video_names = named == {True} and all(Path(str(a["image_id"])).stem.isdigit() for a in anns)
+    start = (0 if video_names else min(ids)) if first_image_id is None else int(first_image_id)
     if min(ids) < start:
         raise MotionPriorError(f"{path}: image id {min(ids)} comes before first_image_id={start}")
     people = [[] for _ in range(max(ids) - start + 1)]

@@ -248,10 +248,15 @@ def test_alphapose_results_name_frames_by_file_and_read_halpe26(tmp_path):
              "box": [0, 0, 10, 10], "idx": 1} for t in (2, 0)]          # no entry for "5.jpg"
     p = tmp_path / "alphapose-results.json"
     p.write_text(json.dumps(rows))
-    got = load_keypoints(p)
-    assert got.num_frames == 3 and np.isnan(got.points[1]).all()
-    np.testing.assert_allclose(got.points[2, J["l_toe"]], pts[2, J["l_toe"]], atol=1e-4)   # Halpe has toes
-    assert np.isnan(got.points[0, J["l_hand"]]).all()
+    got = load_keypoints(p)                  # "<t>.jpg" is video frame t: AlphaPose leaves out frames with nobody
+    assert got.num_frames == 7 and np.isnan(got.points[[0, 1, 2, 3, 5]]).all()
+    np.testing.assert_allclose(got.points[6, J["l_toe"]], pts[2, J["l_toe"]], atol=1e-4)   # Halpe has toes
+    assert np.isnan(got.points[4, J["l_hand"]]).all() and np.isfinite(got.points[4, J["l_knee"]]).all()
+    assert load_keypoints(p, first_image_id=4).num_frames == 3
+    for r in rows:                           # other names: from the smallest number, as for COCO ids
+        r["image_id"] = f"img_{r['image_id']}"
+    p.write_text(json.dumps(rows))
+    assert load_keypoints(p).num_frames == 3
     p.write_text(json.dumps([{"image_id": "frame.jpg", "keypoints": kp[0].reshape(-1).tolist()}]))
     with pytest.raises(MotionPriorError, match="holds no frame number"):
         load_keypoints(p)
