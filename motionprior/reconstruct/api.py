@@ -25,6 +25,11 @@ from .solver import resolve_snippets, solve_snippets
 from .stitch import align_depths, blend, camera_points, choose_hypotheses, transition_costs
 
 
+#: A body narrower and shorter than this (pixels) in every frame cannot be lifted; below it the
+#: points are most likely normalised coordinates, not pixels.
+MIN_BODY_PX = 4.0
+
+
 def _as_cpu_float64(x) -> torch.Tensor:
     """A tensor or array as a CPU float64 tensor (a tensor on another device is copied)."""
     return (x.detach() if torch.is_tensor(x) else torch.as_tensor(np.asarray(x))).to("cpu", torch.float64)
@@ -51,6 +56,11 @@ def _validate(points2d, confidence, prior) -> tuple[torch.Tensor, torch.Tensor, 
         mask &= conf > 0
     if not mask.any():
         raise MotionPriorError("every 2D point is missing (NaN or confidence 0); nothing to reconstruct")
+    seen = torch.where(mask[..., None], pts, torch.nan)
+    span = float((seen.amax(1) - seen.amin(1)).nan_to_num(0.0).amax())  # the widest frame's extent
+    if span < MIN_BODY_PX and mask.sum(1).max() >= 2:
+        raise MotionPriorError(f"the 2D body spans at most {span:.3g} px in any frame; points2d must be pixels "
+                               f"(normalised coordinates? multiply u by the image width and v by its height)")
     names = tuple(prior.layout.joint_names)
     if names != JOINT_NAMES:
         raise MotionPriorError(f"the prior models joints {names[:4]}..., not motionprior's 20 body points; "

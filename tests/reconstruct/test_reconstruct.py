@@ -312,6 +312,9 @@ def test_bad_input_errors(synth, walk):
         reconstruct(y[:, :19], prior)
     with pytest.raises(MotionPriorError, match="every 2D point is missing"):
         reconstruct(torch.full((12, 20, 2), float("nan")), prior)
+    h, w = 240.0, 320.0                            # normalised coordinates: the body spans < 1
+    with pytest.raises(MotionPriorError, match=r"spans at most 0.\d+ px.*normalised coordinates\?"):
+        reconstruct(y / torch.tensor([w, h], dtype=y.dtype), prior)
     with pytest.raises(MotionPriorError, match="confidence must be finite"):
         conf = torch.ones(40, 20)
         conf[0, 0] = float("nan")
