@@ -324,6 +324,12 @@ def test_bad_input_errors(synth, walk):
     other = SnippetPrior(PriorConfig(num_components=2, rank=2), SnippetLayout(11, 30.0, tuple(f"j{i}" for i in range(20))))
     with pytest.raises(MotionPriorError, match="not motionprior's 20 body points"):
         reconstruct(y, other)
+    gappy = y.clone()
+    gappy[:, 0] = float("nan")                     # a point missing in every frame: the span is of the rest
+    with pytest.raises(MotionPriorError, match=r"spans at most 0.\d+ px"):
+        reconstruct(gappy / torch.tensor([w, h], dtype=y.dtype), prior)
+    with pytest.raises(MotionPriorError, match="not motionprior's 20 body points"):  # past the span check
+        reconstruct(gappy, other)
     with pytest.raises(MotionPriorError, match=r"on the CPU .*buffers are on meta: pass prior.cpu\(\)"):
         reconstruct(y, copy.deepcopy(prior).to("meta"))
     with pytest.raises(MotionPriorError, match="sigma"):
