@@ -55,7 +55,7 @@ from ..errors import MotionPriorError
 from .keypoint_layouts import COCO_KEYPOINTS, OPENPOSE_BODY25, OPENPOSE_COCO18, coco_to_body, openpose_to_body
 from .keypoint_readers import coco_people, is_mmpose, kind, mmpose_people, openpose_people, videopose3d_people
 from .keypoints2d import Keypoints2D, keypoints_from_json, read_json
-from .people import follow_from_box, follow_person, person_tracks
+from .people import follow_from_box, follow_person, follow_track_id, has_track_ids, id_tracks, person_tracks
 
 __all__ = ["COCO_KEYPOINTS", "OPENPOSE_BODY25", "OPENPOSE_COCO18", "coco_to_body", "load_keypoints", "load_people",
            "openpose_to_body"]
@@ -81,7 +81,8 @@ def _check_size_rate(image_size, fps, where: str):
 
 
 def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None = None, fps: float | None = None,
-                   first_image_id: int | None = None, box=None, frame: int = 0, entry: str | None = None) -> Keypoints2D:
+                   first_image_id: int | None = None, box=None, frame: int = 0, entry: str | None = None,
+                   track_ids: bool = True) -> Keypoints2D:
     """Read 2D keypoints of any supported kind onto the 20 body points.
 
     Args:
@@ -98,6 +99,9 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
             followed (forward and backward) is the one of frame ``frame`` with the most
             keypoints inside it. By default, the first frame's most confident.
         entry: VideoPose3D dataset files: the video to read (default: the only one).
+        track_ids: where the detector tracked the people itself (AlphaPose's ``idx`` with
+            ``--pose_track``, MMPose's ``track_id``), follow the chosen person's id rather than
+            the nearest person (:func:`~motionprior.io.people.has_track_ids`).
 
     Returns:
         a :class:`~motionprior.io.keypoints2d.Keypoints2D` with one row per frame;
@@ -121,16 +125,21 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
             raise MotionPriorError(f"{path}: box picks one of several people; this file holds one person per frame")
         return _single(src, path, image_size, fps)
     chosen = follow_person(src.people) if box is None else follow_from_box(src.people, frame, box, str(path))
+    if track_ids and has_track_ids(src.people):
+        start = chosen[frame] if box is not None else next(p for p in chosen if p is not None)
+        chosen = follow_track_id(src.people, start)
     return _given(*src.to_body(_stack(chosen, src.count)), src.size, fps, str(path))
 
 
 def load_people(path: str | os.PathLike, image_size: tuple[int, int] | None = None, fps: float | None = None,
-                first_image_id: int | None = None, min_frames: int = 11, entry: str | None = None) -> list[Keypoints2D]:
+                first_image_id: int | None = None, min_frames: int = 11, entry: str | None = None,
+                track_ids: bool = True) -> list[Keypoints2D]:
     """Every person of a multi-person keypoints file (COCO, AlphaPose, MMPose, OpenPose,
-    Detectron2), each followed through the frames (:func:`~motionprior.io.people.person_tracks`).
+    Detectron2), each followed through the frames (:func:`~motionprior.io.people.person_tracks`,
+    or the detector's own track ids: :func:`~motionprior.io.people.id_tracks`).
 
     Args:
-        path, image_size, fps, first_image_id, entry: as for :func:`load_keypoints`.
+        path, image_size, fps, first_image_id, entry, track_ids: as for :func:`load_keypoints`.
         min_frames: leave out people seen in fewer frames (default 11, one snippet).
 
     Returns:
@@ -145,8 +154,9 @@ def load_people(path: str | os.PathLike, image_size: tuple[int, int] | None = No
     src = _source(path, image_size, first_image_id, entry)
     if not isinstance(src, _People):
         return [_single(src, path, image_size, fps)]
+    tracks = id_tracks if track_ids and has_track_ids(src.people) else person_tracks
     return [_given(*src.to_body(_stack(tr, src.count)), src.size, fps, f"{path} (person {k})")
-            for k, tr in enumerate(person_tracks(src.people, min_frames))]
+            for k, tr in enumerate(tracks(src.people, min_frames))]
 
 
 @dataclass(frozen=True)

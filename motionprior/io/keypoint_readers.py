@@ -1,8 +1,8 @@
 """Parsers of detector keypoint files (formats in :mod:`motionprior.io.keypoint_formats`).
 
-Each returns the people of every frame, ``[[(keypoints (L, 3) [u_px, v_px, confidence], score),
-...] per frame]`` with NaN rows for undetected keypoints, and the keypoint count ``L`` that
-picks the layout (:mod:`motionprior.io.keypoint_layouts`).
+Each returns the people of every frame, ``[[(keypoints (L, 3) [u_px, v_px, confidence], score,
+track id or None), ...] per frame]`` with NaN rows for undetected keypoints, and the keypoint
+count ``L`` that picks the layout (:mod:`motionprior.io.keypoint_layouts`).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ def kind(data) -> str:
 
 
 def _one_count(people, where: str) -> int:
-    counts = {kp.shape[0] for frame in people for kp, _ in frame}
+    counts = {c[0].shape[0] for frame in people for c in frame}
     if len(counts) > 1:
         raise MotionPriorError(f"{where}: the entries mix keypoint counts {sorted(counts)}; one layout per file")
     return counts.pop() if counts else 17
@@ -54,6 +54,16 @@ def _frame_of_name(image_id: str, where: str) -> int:
         raise MotionPriorError(f"{where}: image_id {image_id!r} holds no frame number (AlphaPose names frames "
                                "like '12.jpg')")
     return int(numbers[-1])
+
+
+def _track_id(value):
+    """A detector's track id (AlphaPose's ``idx``, which may be a list of one; MMPose's
+    ``track_id``) as an int, or ``None``."""
+    if isinstance(value, list) and len(value) >= 1:
+        value = value[0]
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value) and value == int(value):
+        return int(value)
+    return None
 
 
 def _score(kp: np.ndarray, given) -> float:
@@ -94,7 +104,7 @@ def coco_people(data, path: Path, first_image_id: int | None):
         if flags:  # ground truth: v = 0 is "not labelled", 1 and 2 are labelled points
             kp[:, 2] = np.where(kp[:, 2] > 0, 1.0, np.nan)
         kp[~np.isfinite(kp[:, 2]) | (kp[:, 2] <= 0)] = np.nan
-        rows.append((frame, kp, _score(kp, a.get("score"))))
+        rows.append((frame, kp, _score(kp, a.get("score")), _track_id(a.get("idx"))))
         ids.append(frame)
     if not rows:
         raise MotionPriorError(f"{path}: no keypoint entries")
@@ -106,8 +116,8 @@ def coco_people(data, path: Path, first_image_id: int | None):
     if min(ids) < start:
         raise MotionPriorError(f"{path}: image id {min(ids)} comes before first_image_id={start}")
     people = [[] for _ in range(max(ids) - start + 1)]
-    for frame, kp, score in rows:
-        people[frame - start].append((kp, score))
+    for frame, kp, score, pid in rows:
+        people[frame - start].append((kp, score, pid))
     return people, _one_count(people, str(path)), size
 
 
@@ -149,7 +159,8 @@ def mmpose_people(data, path: Path):
                                        f"points with one score each; got {xy.shape} and {sc.shape}")
             kp = np.concatenate([xy, sc[:, None]], 1)
             kp[~np.isfinite(kp).all(1) | (kp[:, 2] <= 0)] = np.nan
-            people[f["frame_id"] - start].append((kp, _score(kp, inst.get("bbox_score"))))
+            pid = _track_id(inst.get("track_id"))
+            people[f["frame_id"] - start].append((kp, _score(kp, inst.get("bbox_score")), pid))
     return people, _one_count(people, str(path))
 
 
@@ -186,8 +197,8 @@ def openpose_people(files: list[Path], docs: list):
             kp = np.concatenate([pose, _hand(person, "hand_left_keypoints_2d", where),
                                  _hand(person, "hand_right_keypoints_2d", where)])
             kp[kp[:, 2] <= 0] = np.nan
-            people[t].append((kp, float(np.nansum(pose[:, 2]))))
-    counts = {kp.shape[0] for frame in people for kp, _ in frame}
+            people[t].append((kp, float(np.nansum(pose[:, 2])), None))
+    counts = {c[0].shape[0] for frame in people for c in frame}
     if len(counts) > 1:
         raise MotionPriorError(f"{files[0].parent}: the files mix BODY_25 and COCO-18 keypoints")
     return people, (counts.pop() if counts else 25 + 2 * _HAND)
@@ -239,7 +250,7 @@ def _videopose3d_dataset(members: dict, path: Path, entry: str | None):
     kp = np.concatenate([kp[..., :2], np.ones(kp.shape[:2] + (1,))], -1)  # the file keeps no scores
     kp[~np.isfinite(kp).all(-1)] = np.nan
     res = (meta.get("video_metadata") or {}).get(entry) or {}
-    return [[(k, 1.0)] for k in kp], 17, _size(res, path)
+    return [[(k, 1.0, None)] for k in kp], 17, _size(res, path)
 
 
 def _size(res, path: Path):
@@ -267,6 +278,6 @@ def _detectron_video(members: dict, path: Path):
                 xy = k[:2].T
                 row = np.concatenate([xy, np.ones((17, 1))], 1)  # the score row is a heatmap peak, not a probability
                 row[~np.isfinite(xy).all(1)] = np.nan
-                frame.append((row, float(box[4])))
+                frame.append((row, float(box[4]), None))
         people.append(frame)
     return people, 17, _size(_item(members.get("metadata")), path)

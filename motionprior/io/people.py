@@ -1,7 +1,8 @@
 """Following people through a keypoint file that holds several per frame.
 
-``people[t]`` is the list of ``(keypoints (L, 3) [u_px, v_px, confidence], score)`` detected in
-frame ``t`` (NaN rows: keypoints not found). A person is matched from frame to frame by the
+``people[t]`` is the list of ``(keypoints (L, 3) [u_px, v_px, confidence], score[, track id])``
+detected in frame ``t`` (NaN rows: keypoints not found; the track id where the detector tracked
+people itself, else ``None``). A person is matched from frame to frame by the
 median pixel distance of their shared keypoints, within a gate: a quarter of their size (the
 larger side of their keypoints' box) one frame later, a twentieth more for every further frame
 since they were last seen, at most their whole size. Beyond it, the person is not in the frame.
@@ -129,3 +130,42 @@ def person_tracks(people: list, min_frames: int = 1) -> list[list[np.ndarray | N
     kept = [tr for tr in tracks if len(tr["picks"]) >= min_frames]
     kept.sort(key=lambda tr: (-len(tr["picks"]), tr["first"]))
     return [[tr["picks"].get(t) for t in range(T)] for tr in kept]
+
+
+def has_track_ids(people: list) -> bool:
+    """Whether a file's detections carry the detector's own track ids (a third item per
+    detection, e.g. AlphaPose's ``idx`` with ``--pose_track``): every detection has one, none
+    repeats within a frame, and there are at least two (a file whose ids are all 0 has none)."""
+    ids = [c[2] if len(c) > 2 else None for frame in people for c in frame]
+    if not ids or any(i is None for i in ids):
+        return False
+    unique_in_frames = all(len({c[2] for c in frame}) == len(frame) for frame in people)
+    return unique_in_frames and len(set(ids)) >= 2
+
+
+def follow_track_id(people: list, start: np.ndarray) -> list[np.ndarray | None]:
+    """The detections with the track id of detection ``start`` (one of ``people``'s keypoint
+    arrays), ``None`` in the frames without it."""
+    pid = next(c[2] for frame in people for c in frame if c[0] is start)
+    return [next((c[0] for c in frame if c[2] == pid), None) for frame in people]
+
+
+def id_tracks(people: list, min_frames: int = 1) -> list[list[np.ndarray | None]]:
+    """:func:`person_tracks` from the detector's own track ids (:func:`has_track_ids`): one
+    track per id seen in at least ``min_frames`` frames, the most frames first (ties: the
+    earliest first).
+
+    Example:
+        >>> kp = lambda x: np.array([[x, 0.0, 1.0], [x, 100.0, 1.0]])
+        >>> frames = [[(kp(0.0), 0.9, 7)], [(kp(500.0), 0.5, 7), (kp(2.0), 0.9, 3)], [(kp(503.0), 0.9, 7)]]
+        >>> [[None if p is None else float(p[0, 0]) for p in tr] for tr in id_tracks(frames)]
+        [[0.0, 500.0, 503.0], [None, 2.0, None]]
+    """
+    first: dict = {}
+    for t, frame in enumerate(people):
+        for c in frame:
+            first.setdefault(c[2], t)
+    tracks = {pid: [next((c[0] for c in frame if c[2] == pid), None) for frame in people] for pid in first}
+    count = {pid: sum(p is not None for p in tr) for pid, tr in tracks.items()}
+    keep = sorted((pid for pid in tracks if count[pid] >= min_frames), key=lambda pid: (-count[pid], first[pid]))
+    return [tracks[pid] for pid in keep]

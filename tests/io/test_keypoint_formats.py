@@ -351,3 +351,32 @@ def test_detectron2_video_file_follows_the_person(tmp_path):
     np.savez(p, foo=np.zeros(3))
     with pytest.raises(MotionPriorError, match=r"not a VideoPose3D keypoints file.*\['foo'\]"):
         load_keypoints(p)
+
+
+def test_detector_track_ids_are_followed_where_the_file_has_them(tmp_path):
+    from motionprior.io.keypoint_formats import load_people
+
+    pts = _body(T=12, seed=5)
+    kp = _coco_from(pts)
+    rows = []
+    for t in range(12):   # A walks right, B left; they cross at frame 5, where A is not detected
+        for pid, shift in ((2, 200.0 - 20.0 * t), (1, 20.0 * t)):
+            if pid == 1 and t == 5:
+                continue
+            k = kp[t].copy()
+            k[:, 0] += shift
+            rows.append({"image_id": f"{t}.jpg", "keypoints": k.reshape(-1).tolist(), "score": 0.8 + 0.1 / pid, "idx": pid})
+    p = tmp_path / "alphapose-results.json"
+    p.write_text(json.dumps(rows))
+    got = load_keypoints(p)                    # frame 0's most confident, A...
+    np.testing.assert_allclose(got.points[8, J["l_knee"]], pts[8, J["l_knee"]] + [160.0, 0.0], atol=1e-4)
+    assert np.isnan(got.points[5]).all()       # ...and A's id is followed through the crossing
+    nearest = load_keypoints(p, track_ids=False)     # by distance, B is taken where A was missed
+    np.testing.assert_allclose(nearest.points[8, J["l_knee"]], pts[8, J["l_knee"]] + [40.0, 0.0], atol=1e-4)
+    b, a = load_people(p)                      # the most frames first
+    assert np.isfinite(b.points[:, J["pelvis"]]).all() and np.isnan(a.points[5]).all()
+    np.testing.assert_allclose(b.points[11, J["r_ankle"]], pts[11, J["r_ankle"]] + [-20.0, 0.0], atol=1e-4)
+    for r in rows:                             # ids that repeat within a frame are not track ids
+        r["idx"] = 0
+    p.write_text(json.dumps(rows))
+    np.testing.assert_allclose(load_keypoints(p).points[8], nearest.points[8])
