@@ -24,7 +24,8 @@ File formats read by :func:`load_keypoints` (and :func:`load_people`):
   ``hand_left_keypoints_2d`` / ``hand_right_keypoints_2d`` give the hands.
 - **VideoPose3D** ``.npz``: the dataset file of ``prepare_data_2d_custom.py``
   (``positions_2d`` and ``metadata``, COCO layout; ``entry`` names the video where it holds
-  several), or the per-video file of ``infer_video_d2.py`` (Detectron2's ``boxes`` and
+  several) or of its Human3.6M detections (``data_2d_h36m_cpn_ft_h36m_dbb.npz`` and the like,
+  layout ``h36m``; ``entry`` is ``"S9/Walking 1/0"``: subject, action, camera index), or the per-video file of ``infer_video_d2.py`` (Detectron2's ``boxes`` and
   ``keypoints``; their keypoint scores are a heatmap's peak, not a probability, so every
   detected point counts in full). Their pickled members are read without running code
   (:mod:`motionprior.io.pickled_npz`).
@@ -46,13 +47,15 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
 from ..errors import MotionPriorError
-from .keypoint_layouts import COCO_KEYPOINTS, OPENPOSE_BODY25, OPENPOSE_COCO18, coco_to_body, openpose_to_body
+from .keypoint_layouts import (COCO_KEYPOINTS, LAYOUTS, OPENPOSE_BODY25, OPENPOSE_COCO18, coco_to_body, keypoints_to_body,
+                               openpose_to_body)
 from .keypoint_readers import coco_people, is_mmpose, kind, mmpose_people, openpose_people, videopose3d_people
 from .keypoints2d import Keypoints2D, keypoints_from_json, read_json
 from .people import follow_from_box, follow_person, follow_track_id, has_track_ids, id_tracks, person_tracks
@@ -182,8 +185,9 @@ def _source(path: Path, image_size, first_image_id, entry):
     if not path.is_file():
         raise MotionPriorError(f"{path}: no such file or folder")
     if path.suffix.lower() == ".npz":
-        people, count, size = videopose3d_people(path, entry)
-        return _People(people, coco_to_body, count, _agree(size, image_size, path))
+        people, layout, size = videopose3d_people(path, entry)
+        return _People(people, partial(keypoints_to_body, layout=layout), len(LAYOUTS[layout]),
+                       _agree(size, image_size, path))
     data = read_json(path)
     if isinstance(data, dict) and "people" in data:
         return _openpose([path], [data], image_size)

@@ -1,8 +1,10 @@
 """Other detectors' keypoint layouts onto the 20 body points: COCO-17, Halpe-26, COCO-WholeBody,
-Halpe-136 and OpenPose's BODY_25 / COCO-18 (with or without its hands).
+Halpe-136, OpenPose's BODY_25 / COCO-18 (with or without its hands) and Human3.6M's 17 joints.
 
 Most 2D pose detectors write one of these: HRNet, ViTPose, RTMPose and Detectron2 (COCO-17,
-RTMPose also COCO-WholeBody and Halpe-26), AlphaPose (COCO-17, Halpe-26, Halpe-136), OpenPose.
+RTMPose also COCO-WholeBody and Halpe-26), AlphaPose (COCO-17, Halpe-26, Halpe-136), OpenPose;
+2D fed to lifters trained on Human3.6M (VideoPose3D, MotionBERT) is often in its 17-joint
+order (``keypoints_to_body(kp, "h36m")``). Human3.6M's root, spine and thorax are not used.
 Pixels are the video's own, ``u`` right, ``v`` down; "left" is the person's left.
 
 =============  ==================================================  =============================
@@ -12,12 +14,14 @@ pelvis         left_hip, right_hip (1/2 each)                      all
 chest          both shoulders and both hips (1/4 each)             all
 neck           left_shoulder, right_shoulder (1/2 each) (not       all
                OpenPose's or Halpe's neck, which sit higher)
-head           left_ear, right_ear (1/2 each)                      all
+head           left_ear, right_ear (1/2 each); Human3.6M: nose,    all
+               head_top (1/2 each)
 shoulder ...   the same-named keypoint (shoulder, elbow, wrist,    all
 ankle          hip, knee, ankle)
 hand           the hand's index and little-finger knuckles         COCO-WholeBody, Halpe-136,
                (``index_mcp``, ``pinky_mcp``; 1/2 each)            OpenPose with ``--hand``
-toe            big_toe, small_toe (1/2 each)                       all but COCO-17 and COCO-18
+toe            big_toe, small_toe (1/2 each)                       all but COCO-17, COCO-18,
+                                                                   Human3.6M
 =============  ==================================================  =============================
 
 The points a layout lacks are left to the prior. On eight held-out CMU motions (P-MPJPE over
@@ -91,12 +95,22 @@ OPENPOSE_BODY25: tuple[str, ...] = (
 OPENPOSE_COCO18: tuple[str, ...] = tuple(n for n in OPENPOSE_BODY25 if n != "mid_hip" and "toe" not in n
                                          and "heel" not in n)
 
+#: Human3.6M's 17 joints in the order of VideoPose3D's ``h36m`` layout (and of most lifters
+#: trained on Human3.6M): the root, the right leg, the left leg, spine, thorax, nose, head top,
+#: the left arm, the right arm.
+H36M_KEYPOINTS: tuple[str, ...] = (
+    "root", "right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle", "spine",
+    "thorax", "nose", "head_top", "left_shoulder", "left_elbow", "left_wrist", "right_shoulder",
+    "right_elbow", "right_wrist",
+)
+
 #: Layout name -> its keypoint names, in index order. ``body25_hands`` and ``coco18_hands`` are
 #: OpenPose's pose keypoints followed by ``hand_left_keypoints_2d`` and ``hand_right_keypoints_2d``.
 LAYOUTS = MappingProxyType({
     "coco": COCO_KEYPOINTS, "halpe26": HALPE26_KEYPOINTS, "coco_wholebody": COCO_WHOLEBODY_KEYPOINTS,
     "halpe136": HALPE136_KEYPOINTS, "body25": OPENPOSE_BODY25, "coco18": OPENPOSE_COCO18,
     "body25_hands": OPENPOSE_BODY25 + _hands(), "coco18_hands": OPENPOSE_COCO18 + _hands(),
+    "h36m": H36M_KEYPOINTS,
 })
 #: The COCO-family layout of each keypoint count (COCO results lists, AlphaPose, MMPose).
 COCO_FAMILY = MappingProxyType({17: "coco", 26: "halpe26", 133: "coco_wholebody", 136: "halpe136"})
@@ -112,7 +126,7 @@ def body_mapping(names: tuple[str, ...]) -> dict[str, tuple[tuple[str, float], .
         "pelvis": (("left_hip", 0.5), ("right_hip", 0.5)),
         "chest": (("left_shoulder", 0.25), ("right_shoulder", 0.25), ("left_hip", 0.25), ("right_hip", 0.25)),
         "neck": (("left_shoulder", 0.5), ("right_shoulder", 0.5)),
-        "head": (("left_ear", 0.5), ("right_ear", 0.5)),
+        "head": (("left_ear", 0.5), ("right_ear", 0.5)) if "left_ear" in have else (("nose", 0.5), ("head_top", 0.5)),
     }
     for s, side in (("l", "left"), ("r", "right")):
         for part in ("shoulder", "elbow", "wrist", "hip", "knee", "ankle"):

@@ -205,9 +205,10 @@ def openpose_people(files: list[Path], docs: list):
 
 
 def videopose3d_people(path: Path, entry: str | None):
-    """``(people per frame, keypoint count, image size (H, W) or None)`` of a VideoPose3D
-    ``.npz``: the dataset file of ``prepare_data_2d_custom.py`` (``entry`` picks its video) or
-    the per-video Detectron2 file of ``infer_video_d2.py``."""
+    """``(people per frame, layout name in LAYOUTS, image size (H, W) or None)`` of a VideoPose3D
+    ``.npz``: a dataset file (``prepare_data_2d_custom.py``'s, COCO layout, or the Human3.6M
+    ones, layout ``h36m``; ``entry`` picks its video) or the per-video Detectron2 file of
+    ``infer_video_d2.py``."""
     members = read_npz(path)
     if "positions_2d" in members:
         return _videopose3d_dataset(members, path, entry)
@@ -224,33 +225,53 @@ def _item(value):
     return value.item() if isinstance(value, np.ndarray) and value.dtype == object and value.ndim == 0 else value
 
 
+def _videopose3d_entries(positions: dict, path: Path) -> dict:
+    """Entry name -> ``(T, 17, 2+)`` keypoints of a dataset file's ``positions_2d``: ``{video:
+    {"custom": [keypoints]}}`` (prepare_data_2d_custom.py; named ``video``) or ``{subject: {action:
+    [keypoints per camera]}}`` (the Human3.6M files; named ``subject/action/camera``). An action
+    named ``custom`` alone, or a single camera, is left out of the name."""
+    entries = {}
+    for video, actions in positions.items():
+        if not isinstance(actions, dict):
+            raise MotionPriorError(f"{path}: positions_2d[{video!r}] must be a dict {{'custom' or action: "
+                                   f"[keypoints per camera]}}; got {type(actions).__name__}")
+        for action, cams in actions.items():
+            if not isinstance(cams, (list, tuple)) or not cams:
+                raise MotionPriorError(f"{path}: positions_2d[{video!r}][{action!r}] must be a list of keypoint "
+                                       f"arrays, one per camera; got {type(cams).__name__}")
+            for c, kp in enumerate(cams):
+                parts = [str(video)] + ([] if action == "custom" and len(actions) == 1 else [str(action)])
+                entries["/".join(parts + ([str(c)] if len(cams) > 1 else []))] = kp
+    return entries
+
+
 def _videopose3d_dataset(members: dict, path: Path, entry: str | None):
     positions, meta = _item(members["positions_2d"]), _item(members.get("metadata"))
     if not isinstance(positions, dict) or not positions:
         raise MotionPriorError(f"{path}: positions_2d must be a dict {{video: {{'custom': [keypoints]}}}}")
     meta = meta if isinstance(meta, dict) else {}
     layout = meta.get("layout_name", "coco")
-    if layout != "coco":
-        raise MotionPriorError(f"{path}: layout {layout!r}; VideoPose3D files are read in the COCO layout only")
+    if layout not in ("coco", "h36m"):
+        raise MotionPriorError(f"{path}: layout {layout!r}; VideoPose3D files are read in the 'coco' and 'h36m' "
+                               "layouts")
+    entries = _videopose3d_entries(positions, path)
     if entry is None:
-        if len(positions) > 1:
-            raise MotionPriorError(f"{path} holds {len(positions)} videos {sorted(positions)[:10]}; name one with "
+        if len(entries) > 1:
+            raise MotionPriorError(f"{path} holds {len(entries)} videos {sorted(entries)[:10]}; name one with "
                                    "entry= (motionprior lift --entry)")
-        entry = next(iter(positions))
-    if entry not in positions:
-        raise MotionPriorError(f"{path}: no video {entry!r}; it holds {sorted(positions)[:10]}")
-    cams = positions[entry].get("custom") if isinstance(positions[entry], dict) else None
+        entry = next(iter(entries))
+    if entry not in entries:
+        raise MotionPriorError(f"{path}: no video {entry!r}; it holds {sorted(entries)[:10]}")
     try:
-        kp = np.asarray(cams[0], dtype=np.float64)
-    except (TypeError, ValueError, IndexError, KeyError):
+        kp = np.asarray(entries[entry], dtype=np.float64)
+    except (TypeError, ValueError):
         kp = np.zeros(0)
     if kp.ndim != 3 or kp.shape[1] != 17 or kp.shape[2] < 2:
-        raise MotionPriorError(f"{path}: positions_2d[{entry!r}]['custom'][0] must be (T, 17, 2) pixels; got "
-                               f"{np.shape(kp)}")
+        raise MotionPriorError(f"{path}: the keypoints of {entry!r} must be (T, 17, 2) pixels; got {np.shape(kp)}")
     kp = np.concatenate([kp[..., :2], np.ones(kp.shape[:2] + (1,))], -1)  # the file keeps no scores
     kp[~np.isfinite(kp).all(-1)] = np.nan
-    res = (meta.get("video_metadata") or {}).get(entry) or {}
-    return [[(k, 1.0, None)] for k in kp], 17, _size(res, path)
+    res = (meta.get("video_metadata") or {}).get(entry.split("/")[0]) or {}
+    return [[(k, 1.0, None)] for k in kp], layout, _size(res, path)
 
 
 def _size(res, path: Path):
@@ -280,4 +301,4 @@ def _detectron_video(members: dict, path: Path):
                 row[~np.isfinite(xy).all(1)] = np.nan
                 frame.append((row, float(box[4]), None))
         people.append(frame)
-    return people, 17, _size(_item(members.get("metadata")), path)
+    return people, "coco", _size(_item(members.get("metadata")), path)

@@ -321,9 +321,31 @@ def test_videopose3d_dataset_file_picks_its_video(tmp_path):
         load_keypoints(p, entry="c.mp4")
     with pytest.raises(MotionPriorError, match="entry names a video of a VideoPose3D"):
         load_keypoints(tmp_path / "x.json", entry="a.mp4")
-    np.savez_compressed(p, positions_2d={"a": {"custom": [coco]}}, metadata={"layout_name": "h36m"})
-    with pytest.raises(MotionPriorError, match="layout 'h36m'.*COCO layout only"):
+    np.savez_compressed(p, positions_2d={"a": {"custom": [coco]}}, metadata={"layout_name": "mpii"})
+    with pytest.raises(MotionPriorError, match="layout 'mpii'.*'coco' and 'h36m' layouts"):
         load_keypoints(p)
+    np.savez_compressed(p, positions_2d={"a": {"custom": coco}})
+    with pytest.raises(MotionPriorError, match=r"positions_2d\['a'\]\['custom'\] must be a list of keypoint arrays"):
+        load_keypoints(p)
+
+
+def test_videopose3d_human36m_file_names_subject_action_camera(tmp_path):
+    from motionprior.io.keypoint_layouts import H36M_KEYPOINTS
+
+    pts = _body(T=5, seed=2)
+    h36m = layout_from_body(pts, H36M_KEYPOINTS)[..., :2].astype(np.float32)
+    h36m[:, H36M_KEYPOINTS.index("nose")] = pts[:, J["head"]] + [0.0, 6.0]
+    h36m[:, H36M_KEYPOINTS.index("head_top")] = pts[:, J["head"]] - [0.0, 6.0]
+    p = tmp_path / "data_2d_h36m_cpn_ft_h36m_dbb.npz"
+    positions = {"S9": {"Walking 1": [h36m, h36m + 2], "Eating": [h36m - 2, h36m + 4]}}
+    np.savez_compressed(p, positions_2d=positions, metadata={"layout_name": "h36m", "num_joints": 17})
+    with pytest.raises(MotionPriorError, match=r"holds 4 videos \['S9/Eating/0', 'S9/Eating/1', 'S9/Walking 1/0'"):
+        load_keypoints(p)
+    got = load_keypoints(p, entry="S9/Walking 1/1")
+    assert got.num_frames == 5 and got.image_size is None
+    body = [n for n in JOINT_NAMES if not n.endswith(("_hand", "_toe")) and n not in ("pelvis", "chest", "neck")]
+    np.testing.assert_allclose(got.points[:, [J[n] for n in body]], pts[:, [J[n] for n in body]] + 2, atol=1e-3)
+    assert np.isnan(got.points[:, [J["l_hand"], J["r_toe"]]]).all()
 
 
 def test_detectron2_video_file_follows_the_person(tmp_path):

@@ -81,7 +81,22 @@ def test_openpose_hands_give_the_hand_points_and_a_missing_knuckle_removes_them(
 
 def test_keypoints_to_body_checks_the_layout_and_shape():
     assert keypoints_to_body(np.zeros((1, 26, 2)), "halpe26")[0].shape == (1, 20, 2)
-    with pytest.raises(MotionPriorError, match="unknown keypoint layout 'h36m'"):
-        keypoints_to_body(np.zeros((1, 17, 3)), "h36m")
+    with pytest.raises(MotionPriorError, match="unknown keypoint layout 'mpii'"):
+        keypoints_to_body(np.zeros((1, 16, 3)), "mpii")
     with pytest.raises(MotionPriorError, match=r"L in \[133\]; got \(1, 17, 3\)"):
         keypoints_to_body(np.zeros((1, 17, 3)), "coco_wholebody")
+
+
+def test_human36m_joints_give_the_head_from_nose_and_head_top():
+    from motionprior.io.keypoint_layouts import H36M_KEYPOINTS
+
+    pts = _body(T=2, seed=4)
+    kp = layout_from_body(pts, H36M_KEYPOINTS)            # root, spine and thorax far away: unused
+    kp[:, H36M_KEYPOINTS.index("nose"), :2] = pts[:, J["head"]] + [4.0, 10.0]
+    kp[:, H36M_KEYPOINTS.index("head_top"), :2] = pts[:, J["head"]] - [4.0, 10.0]
+    points, conf = keypoints_to_body(kp, "h36m")
+    np.testing.assert_allclose(points[:, J["head"]], pts[:, J["head"]], atol=1e-3)
+    np.testing.assert_allclose(points[:, J["pelvis"]], pts[:, [J["l_hip"], J["r_hip"]]].mean(1), atol=1e-3)
+    np.testing.assert_allclose(points[:, J["r_wrist"]], pts[:, J["r_wrist"]], atol=1e-3)
+    assert np.isnan(points[:, [J["l_hand"], J["r_hand"], J["l_toe"], J["r_toe"]]]).all()
+    assert np.allclose(conf[:, J["head"]], 0.9) and (conf[:, J["l_toe"]] == 0).all()
