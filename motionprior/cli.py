@@ -338,7 +338,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="COCO files: the image id of frame 0 (default: the smallest id in the file)")
     li.add_argument("--ignore-track-ids", action="store_true",
                     help="files with several people and the detector's own track ids (AlphaPose --pose_track, "
-                         "MMPose track_id): follow people by distance instead of by id")
+                         "MMPose track_id, OpenPose --tracking): follow people by distance instead of by id")
     li.add_argument("--entry", default=None,
                     help="VideoPose3D dataset files with several videos: the one to lift")
     li.add_argument("--keep-labels", action="store_true",

@@ -25,9 +25,10 @@ File formats read by :func:`load_keypoints` (and :func:`load_people`):
 - **VideoPose3D** ``.npz``: the dataset file of ``prepare_data_2d_custom.py``
   (``positions_2d`` and ``metadata``, COCO layout; ``entry`` names the video where it holds
   several) or of its Human3.6M detections (``data_2d_h36m_cpn_ft_h36m_dbb.npz`` and the like,
-  layout ``h36m``; ``entry`` is ``"S9/Walking 1/0"``: subject, action, camera index), or the per-video file of ``infer_video_d2.py`` (Detectron2's ``boxes`` and
-  ``keypoints``; their keypoint scores are a heatmap's peak, not a probability, so every
-  detected point counts in full). Their pickled members are read without running code
+  layout ``h36m``; ``entry`` is ``"S9/Walking 1/0"``: subject, action, camera index), or the
+  per-video file of ``infer_video_d2.py`` (Detectron2's ``boxes`` and ``keypoints``; their
+  keypoint scores are a heatmap's peak, not a probability, so every detected point counts in
+  full). Their pickled members are read without running code
   (:mod:`motionprior.io.pickled_npz`).
 - Where a frame holds several people, :func:`load_keypoints` follows the first frame's most
   confident one (or, with ``box`` and ``frame``, the one of that frame with the most keypoints
@@ -54,8 +55,8 @@ from typing import Callable
 import numpy as np
 
 from ..errors import MotionPriorError
-from .keypoint_layouts import (COCO_KEYPOINTS, LAYOUTS, OPENPOSE_BODY25, OPENPOSE_COCO18, coco_to_body, keypoints_to_body,
-                               openpose_to_body)
+from .keypoint_layouts import (COCO_KEYPOINTS, LAYOUTS, OPENPOSE_BODY25, OPENPOSE_COCO18, coco_to_body,
+                               keypoints_to_body, openpose_to_body)
 from .keypoint_readers import coco_people, is_mmpose, kind, mmpose_people, openpose_people, videopose3d_people
 from .keypoints2d import Keypoints2D, keypoints_from_json, read_json
 from .people import follow_from_box, follow_person, follow_track_id, has_track_ids, id_tracks, person_tracks
@@ -103,8 +104,8 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
             keypoints inside it. By default, the first frame's most confident.
         entry: VideoPose3D dataset files: the video to read (default: the only one).
         track_ids: where the detector tracked the people itself (AlphaPose's ``idx`` with
-            ``--pose_track``, MMPose's ``track_id``), follow the chosen person's id rather than
-            the nearest person (:func:`~motionprior.io.people.has_track_ids`).
+            ``--pose_track``, MMPose's ``track_id``, OpenPose's ``person_id``), follow the
+            chosen person's id rather than the nearest person (:func:`~motionprior.io.people.has_track_ids`).
 
     Returns:
         a :class:`~motionprior.io.keypoints2d.Keypoints2D` with one row per frame;

@@ -58,10 +58,12 @@ def _frame_of_name(image_id: str, where: str) -> int:
 
 def _track_id(value):
     """A detector's track id (AlphaPose's ``idx``, which may be a list of one; MMPose's
-    ``track_id``) as an int, or ``None``."""
+    ``track_id``; OpenPose's ``person_id``, ``[-1]`` without ``--tracking``) as an int, or
+    ``None`` (negative ids are "untracked")."""
     if isinstance(value, list) and len(value) >= 1:
         value = value[0]
-    if isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value) and value == int(value):
+    if (isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value)
+            and value == int(value) and value >= 0):
         return int(value)
     return None
 
@@ -197,7 +199,7 @@ def openpose_people(files: list[Path], docs: list):
             kp = np.concatenate([pose, _hand(person, "hand_left_keypoints_2d", where),
                                  _hand(person, "hand_right_keypoints_2d", where)])
             kp[kp[:, 2] <= 0] = np.nan
-            people[t].append((kp, float(np.nansum(pose[:, 2])), None))
+            people[t].append((kp, float(np.nansum(pose[:, 2])), _track_id(person.get("person_id"))))
     counts = {c[0].shape[0] for frame in people for c in frame}
     if len(counts) > 1:
         raise MotionPriorError(f"{files[0].parent}: the files mix BODY_25 and COCO-18 keypoints")

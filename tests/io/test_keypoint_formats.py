@@ -177,6 +177,17 @@ def test_openpose_folder_orders_frames_by_file_number(tmp_path):
     np.testing.assert_allclose(one.points[0], kp.points[0])
 
 
+def test_openpose_person_ids_are_track_ids_where_tracked():
+    from pathlib import Path
+
+    from motionprior.io.keypoint_readers import openpose_people
+
+    pose = {"pose_keypoints_2d": [1.0] * 75}
+    docs = [{"people": [dict(pose, person_id=[-1]), dict(pose, person_id=[4]), dict(pose, person_id=2.5), pose]}]
+    people, count = openpose_people([Path("a_000000000000_keypoints.json")], docs)
+    assert count == 67 and [c[2] for c in people[0]] == [None, 4, None, None]
+
+
 def test_motionprior_files_still_load_and_must_agree(tmp_path):
     p = tmp_path / "det.json"
     p.write_text(json.dumps(points_json(np.full((2, 20, 2), 9.0), np.ones((2, 20)), [0, 1], (48, 64), 30.0)))
