@@ -13,7 +13,7 @@ motion_weight: 1.0
 feedback_weight: 3.0        # weight of the 3D prediction (needs a prior)
 feedback_sigma: 2.0         # px added to the 3D prediction's own std
 feedback_robust: 3.0        # sigmas beyond which the 3D prediction's pull flattens (0 = quadratic)
-feedback_every: 1           # frames between 3D predictions
+feedback_every: 1           # frames between 3D forecasts (each predicts that many frames ahead)
 feedback_history: 10        # recent frames the 3D prediction is conditioned on
 length_slack: 1.15          # a segment may grow to this times its first-frame length
 confidence_residual: 0.1    # residual at which a part's confidence falls to 1/e

@@ -29,7 +29,7 @@ class TrackerConfig:
         feedback_sigma: pixels added in quadrature to the 3D prediction's own std.
         feedback_robust: the 3D prediction's penalty turns from quadratic to logarithmic
             beyond about this many sigmas (0: quadratic everywhere).
-        feedback_every: frames between 3D predictions.
+        feedback_every: frames between 3D forecasts; each predicts that many frames ahead.
         feedback_history: recent frames the 3D prediction is conditioned on, at the prior's frame
             rate (a video at another rate gives it as many frames as cover the same time).
         length_slack: a segment may grow to this times its initial length.

@@ -82,28 +82,48 @@ def forecast(prior, points: np.ndarray, confidence: np.ndarray, min_confidence: 
         >>> f.points.shape                                                   # doctest: +SKIP
         torch.Size([20, 2])
     """
+    fcs = forecasts(prior, points, confidence, 1, min_confidence, min_frames, fps)
+    return None if fcs is None else fcs[0]
+
+
+def forecasts(prior, points: np.ndarray, confidence: np.ndarray, count: int, min_confidence: float = 0.2,
+              min_frames: int = 5, fps: float | None = None) -> list[Forecast] | None:
+    """:func:`forecast` of the ``count`` frames after ``points (n, J, 2)``, from one
+    reconstruction: the snippet ends with the ``count`` unseen frames (at their times at the
+    prior's rate), so the frames seen fill fewer of its slots.
+
+    Returns:
+        one :class:`Forecast` per frame ahead (the next one first), or ``None`` as for
+        :func:`forecast`.
+    """
     L = prior.layout.length
     prior_fps = float(prior.layout.fps)
-    # the frames seen end the snippet and the predicted frame is its last: with fewer than L - 1
-    # frames, missing ones go first, never between them and the prediction, so the predicted
-    # frame is never the snippet's middle one, whose pelvis the canonical frame pins (its std
-    # would then leave out where the body has moved to)
     fps = prior_fps if fps is None else float(fps)
-    if min(len(points) * prior_fps / fps, L - 1) < max(2, min_frames):
+    ratio = prior_fps / fps
+    back = np.rint((count - 1 - np.arange(count)) * ratio).astype(int)   # slots before the last
+    length = L - int(back[0])                                             # the snippet up to the next frame
+    # the frames seen end the snippet and the predicted frames are its last: with fewer than
+    # L - 1 frames, missing ones go first, never between them and the predictions, so a
+    # predicted frame is never the snippet's middle one, whose pelvis the canonical frame pins
+    # (its std would then leave out where the body has moved to)
+    if length < 3 or min(len(points) * ratio, length - 1) < max(2, min_frames):
         return None
-    slots, back = snippet_slots(len(points), L, fps, prior_fps)  # at the prior's rate: the last L - 1
+    slots, seen_back = snippet_slots(len(points), length, fps, prior_fps)
     if len(slots) < 2:
         return None
     pts = np.full((L, NUM_JOINTS, 2), np.nan)
-    pts[slots] = points[len(points) - back]
+    pts[slots] = points[len(points) - seen_back]
     conf = np.zeros((L, NUM_JOINTS))
     # a mask, not the lift's outlier priors: with those the JHMDB track got worse (median error
     # 7.6 -> 8.0 % of body height), see docs/evaluation-notes.md
-    conf[slots] = (confidence[len(confidence) - back] >= min_confidence).astype(float)
+    conf[slots] = (confidence[len(confidence) - seen_back] >= min_confidence).astype(float)
     if (conf > 0).sum() < 6:
         return None
     res = reconstruct(pts, prior, confidence=conf, **_FORECAST)
     s = float(res.scale[-1])
-    nxt = res.joints3d[L - 1].double()
-    depth = 0.5 * (nxt[PART_START, 2] + nxt[PART_END, 2])
-    return Forecast(s * nxt[:, :2], s * res.joint_std[L - 1].double(), depth)
+    out = []
+    for k in L - 1 - back:
+        nxt = res.joints3d[k].double()
+        depth = 0.5 * (nxt[PART_START, 2] + nxt[PART_END, 2])
+        out.append(Forecast(s * nxt[:, :2], s * res.joint_std[k].double(), depth))
+    return out

@@ -15,7 +15,7 @@ from .appearance import TemplateBank
 from .body import PART_END, PART_START, constants_from_points, fit_parameters
 from .config import TrackerConfig
 from .detections import as_detections, confirmed_confidence
-from .feedback import forecast
+from .feedback import forecasts
 from .fit import FrameFit, Prediction, evaluate_frame, fit_frame, frame_energy, order_scores
 from .init import InitPose, complete_pose, init_from_array, read_init
 from .pyramid import image_pyramid
@@ -130,6 +130,7 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
     if prior is not None:
         history = max(2, round(cfg.feedback_history * rate / float(prior.layout.fps)))
     confs = [torch.where(torch.as_tensor(np.array(pose.given)), 1.0, 0.5).to(torch.float32)]
+    upcoming = None
     for t in range(pose.frame + 1, T):
         pyr = image_pyramid(frames[t], levels)
         prev = fits[-1]
@@ -143,10 +144,13 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
         if seen is not None:
             preds.append(seen)
         depth = None
-        if prior is not None and cfg.feedback_weight > 0 and (t - pose.frame) % cfg.feedback_every == 0:
-            hist = np.stack([f.points.numpy() for f in fits[-history:]])
-            hc = np.stack([c.numpy() for c in confs[-history:]])
-            fc = forecast(prior, hist, hc, fps=rate)
+        if prior is not None and cfg.feedback_weight > 0:
+            ahead = (t - pose.frame - 1) % cfg.feedback_every
+            if ahead == 0:  # one reconstruction predicts the next feedback_every frames
+                hist = np.stack([f.points.numpy() for f in fits[-history:]])
+                hc = np.stack([c.numpy() for c in confs[-history:]])
+                upcoming = forecasts(prior, hist, hc, cfg.feedback_every, fps=rate)
+            fc = None if upcoming is None else upcoming[ahead]
             if fc is not None:
                 preds.append(Prediction(fc.points.float(), torch.sqrt(fc.sigma.float() ** 2 + cfg.feedback_sigma ** 2),
                                         cfg.feedback_weight, cfg.feedback_robust or None))

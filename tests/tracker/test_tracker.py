@@ -11,7 +11,7 @@ from motionprior.tracker.appearance import TemplateBank, sample_parts
 from motionprior.tracker.body import (NUM_PARAMS, body_points, constants_from_points, fit_parameters,
                                       part_affines)
 from motionprior.tracker.config import TrackerConfig
-from motionprior.tracker.feedback import forecast
+from motionprior.tracker.feedback import forecast, forecasts
 from motionprior.tracker.init import TEMPLATE_POSE
 from motionprior.tracker.support import support_maps
 from motionprior.tracker.track import track
@@ -133,6 +133,20 @@ def test_forecast_predicts_the_next_frame_of_a_walk(walk_prior):
     still = np.linalg.norm(v.points2d[t - 1] - v.points2d[t], axis=-1)
     assert err.mean() < 0.7 * still.mean() + 1.0, (err.mean(), still.mean())
     assert fc.part_depth.shape == (14,) and torch.isfinite(fc.sigma).all()
+
+
+def test_forecasts_predict_several_frames_ahead_from_one_reconstruction(walk_prior):
+    prior = walk_prior
+    walk = generate_motion("walk", rng=np.random.default_rng(21), num_frames=20)
+    v = render_video(walk, image_size=(240, 240), body_height_px=180, theta=0.5)
+    t = 10
+    one, two = forecasts(prior, v.points2d[:t], np.ones((t, 20)), 2)
+    err = lambda fc, k: float(np.linalg.norm(fc.points.numpy() - v.points2d[k], axis=-1).mean())
+    still = float(np.linalg.norm(v.points2d[t - 1] - v.points2d[t + 1], axis=-1).mean())
+    assert err(two, t + 1) < 0.7 * still + 1.0, (err(two, t + 1), still)      # two frames ahead
+    assert err(two, t + 1) < err(one, t + 1) and err(one, t) < err(one, t + 1)  # each is its own frame
+    assert float(two.sigma.mean()) > float(one.sigma.mean())                  # further ahead: less sure
+    assert forecasts(prior, v.points2d[:5], np.ones((5, 20)), 7) is None       # 4 slots left for 5 frames
 
 
 def test_a_forecast_from_fewer_frames_is_less_sure_of_the_pelvis(walk_prior):
