@@ -103,13 +103,13 @@ def cmd_lift(args) -> None:
         raise MotionPriorError("--all-people lifts everyone; --box picks one person: give one of them")
     if args.all_people:
         people = load_people(source, fps=args.fps, first_image_id=args.first_image_id, entry=args.entry,
-                             track_ids=not args.ignore_track_ids)
+                             track_ids=not args.ignore_track_ids, layout=args.layout)
         if not people:
             raise MotionPriorError(f"{source}: nobody is seen in 11 frames or more")
     else:
         people = [load_keypoints(source, fps=args.fps, first_image_id=args.first_image_id,
                                  box=_box(args.box) if args.box else None, frame=args.frame, entry=args.entry,
-                                 track_ids=not args.ignore_track_ids)]
+                                 track_ids=not args.ignore_track_ids, layout=args.layout)]
     frames, video_fps = _lift_video(args.video, people[0]) if args.video else (None, None)
     fps = people[0].fps or video_fps
     if fps is None and not args.quiet:
@@ -339,6 +339,9 @@ def build_parser() -> argparse.ArgumentParser:
     li.add_argument("--ignore-track-ids", action="store_true",
                     help="files with several people and the detector's own track ids (AlphaPose --pose_track, "
                          "MMPose track_id, OpenPose --tracking): follow people by distance instead of by id")
+    li.add_argument("--layout", default=None,
+                    help=".npy keypoint arrays (T, L, 2 or 3): their keypoint order, e.g. coco or h36m (needed for 17 "
+                         "keypoints)")
     li.add_argument("--entry", default=None,
                     help="VideoPose3D dataset files with several videos: the one to lift")
     li.add_argument("--keep-labels", action="store_true",

@@ -294,6 +294,12 @@ def test_cli_lift_reads_a_videopose3d_dataset_file(prior, clip, tmp_path, capsys
     a, c = np.load(tmp_path / "o" / "motion3d.npz"), np.load(tmp_path / "c" / "motion3d.npz")
     assert a["joints3d"].shape == (vid.num_frames, 20, 3)
     np.testing.assert_allclose(a["joints3d"], c["joints3d"], atol=1e-4)   # the same points, the same lift
+    np.save(tmp_path / "coco.npy", coco)                                    # a bare array names its layout
+    assert cli(["lift", str(tmp_path / "coco.npy"), "--prior", str(ckpt), "--out", str(tmp_path / "n"), "--quiet"]) == 2
+    assert "layout='coco' or layout='h36m' (motionprior lift --layout)" in capsys.readouterr().err
+    assert cli(["lift", str(tmp_path / "coco.npy"), "--prior", str(ckpt), "--out", str(tmp_path / "n"), "--layout", "coco",
+                "--fps", "24", "--quiet"]) == 0
+    np.testing.assert_allclose(np.load(tmp_path / "n" / "motion3d.npz")["joints3d"], c["joints3d"], atol=1e-4)
 
 
 def test_cli_detect_with_a_prior_lifts_as_lift_does(prior, clip, tmp_path, monkeypatch, capsys):

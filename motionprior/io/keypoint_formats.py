@@ -30,6 +30,10 @@ File formats read by :func:`load_keypoints` (and :func:`load_people`):
   keypoint scores are a heatmap's peak, not a probability, so every detected point counts in
   full). Their pickled members are read without running code
   (:mod:`motionprior.io.pickled_npz`).
+- A **numpy array** ``.npy`` of one person's keypoints ``(T, L, 2 | 3)`` (pixels, then
+  optionally a confidence; NaN or confidence 0 where missing) in any layout of
+  :mod:`motionprior.io.keypoint_layouts`, named by ``layout`` where the count does not tell
+  (17: ``"coco"`` or ``"h36m"``).
 - Where a frame holds several people, :func:`load_keypoints` follows the first frame's most
   confident one (or, with ``box`` and ``frame``, the one of that frame with the most keypoints
   in the box, forward and backward from there), and :func:`load_people` follows every one; how
@@ -86,7 +90,7 @@ def _check_size_rate(image_size, fps, where: str):
 
 def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None = None, fps: float | None = None,
                    first_image_id: int | None = None, box=None, frame: int = 0, entry: str | None = None,
-                   track_ids: bool = True) -> Keypoints2D:
+                   track_ids: bool = True, layout: str | None = None) -> Keypoints2D:
     """Read 2D keypoints of any supported kind onto the 20 body points.
 
     Args:
@@ -105,7 +109,11 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
         entry: VideoPose3D dataset files: the video to read (default: the only one).
         track_ids: where the detector tracked the people itself (AlphaPose's ``idx`` with
             ``--pose_track``, MMPose's ``track_id``, OpenPose's ``person_id``), follow the
-            chosen person's id rather than the nearest person (:func:`~motionprior.io.people.has_track_ids`).
+            chosen person's id rather than the nearest person
+            (:func:`~motionprior.io.people.has_track_ids`).
+        layout: ``.npy`` arrays only: their keypoint order, a key of
+            :data:`~motionprior.io.keypoint_layouts.LAYOUTS` (needed for 17 keypoints: ``"coco"``
+            or ``"h36m"``; other counts have one layout each).
 
     Returns:
         a :class:`~motionprior.io.keypoints2d.Keypoints2D` with one row per frame;
@@ -123,7 +131,7 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
     """
     path = Path(path)
     image_size, fps = _check_size_rate(image_size, fps, str(path))
-    src = _source(path, image_size, first_image_id, entry)
+    src = _source(path, image_size, first_image_id, entry, layout)
     if not isinstance(src, _People):
         if box is not None:
             raise MotionPriorError(f"{path}: box picks one of several people; this file holds one person per frame")
@@ -137,13 +145,13 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
 
 def load_people(path: str | os.PathLike, image_size: tuple[int, int] | None = None, fps: float | None = None,
                 first_image_id: int | None = None, min_frames: int = 11, entry: str | None = None,
-                track_ids: bool = True) -> list[Keypoints2D]:
+                track_ids: bool = True, layout: str | None = None) -> list[Keypoints2D]:
     """Every person of a multi-person keypoints file (COCO, AlphaPose, MMPose, OpenPose,
     Detectron2), each followed through the frames (:func:`~motionprior.io.people.person_tracks`,
     or the detector's own track ids: :func:`~motionprior.io.people.id_tracks`).
 
     Args:
-        path, image_size, fps, first_image_id, entry, track_ids: as for :func:`load_keypoints`.
+        path, image_size, fps, first_image_id, entry, track_ids, layout: as for :func:`load_keypoints`.
         min_frames: leave out people seen in fewer frames (default 11, one snippet).
 
     Returns:
@@ -155,7 +163,7 @@ def load_people(path: str | os.PathLike, image_size: tuple[int, int] | None = No
     image_size, fps = _check_size_rate(image_size, fps, str(path))
     if not (isinstance(min_frames, int) and min_frames >= 1):
         raise MotionPriorError(f"{path}: min_frames must be a positive integer; got {min_frames!r}")
-    src = _source(path, image_size, first_image_id, entry)
+    src = _source(path, image_size, first_image_id, entry, layout)
     if not isinstance(src, _People):
         return [_single(src, path, image_size, fps)]
     tracks = id_tracks if track_ids and has_track_ids(src.people) else person_tracks
@@ -174,10 +182,50 @@ class _People:
     size: tuple[int, int] | None
 
 
-def _source(path: Path, image_size, first_image_id, entry):
+#: The layout of a ``.npy`` array with this many keypoints, where only one has that many (17
+#: are COCO's or Human3.6M's: the caller must say which).
+_ARRAY_LAYOUTS = {len(names): name for name, names in LAYOUTS.items() if len(names) != 17}
+
+
+def _array(path: Path, layout: str | None) -> _People:
+    """A ``.npy`` array ``(T, L, 2 | 3)`` (or ``(L, 2 | 3)``) of one person's keypoints in
+    ``layout`` (:data:`~motionprior.io.keypoint_layouts.LAYOUTS`; by default the one layout with
+    ``L`` keypoints)."""
+    try:
+        kp = np.load(path, allow_pickle=False)
+        kp = np.asarray(kp, dtype=np.float64)
+    except (ValueError, TypeError, OSError) as e:
+        raise MotionPriorError(f"{path}: not a numeric numpy array file ({e})") from None
+    shape = kp.shape
+    kp = kp[None] if kp.ndim == 2 else kp
+    if kp.ndim != 3 or kp.shape[2] not in (2, 3):
+        raise MotionPriorError(f"{path}: a keypoints array must be (T, L, 2) or (T, L, 3) [u_px, v_px, confidence]; "
+                               f"got {shape}")
+    L = kp.shape[1]
+    if layout is None:
+        if L == 17:
+            raise MotionPriorError(f"{path}: 17 keypoints are in COCO's or Human3.6M's order; say which with "
+                                   "layout='coco' or layout='h36m' (motionprior lift --layout)")
+        if L not in _ARRAY_LAYOUTS:
+            raise MotionPriorError(f"{path}: no layout has {L} keypoints; the layouts have "
+                                   f"{sorted({len(n) for n in LAYOUTS.values()})}")
+        layout = _ARRAY_LAYOUTS[L]
+    if layout not in LAYOUTS:
+        raise MotionPriorError(f"{path}: unknown keypoint layout {layout!r}; expected one of {sorted(LAYOUTS)}")
+    if L != len(LAYOUTS[layout]):
+        raise MotionPriorError(f"{path}: layout {layout!r} has {len(LAYOUTS[layout])} keypoints; the array has {L}")
+    if kp.shape[2] == 2:
+        kp = np.concatenate([kp, np.ones(kp.shape[:2] + (1,))], -1)
+    kp[~np.isfinite(kp).all(-1) | (kp[..., 2] <= 0)] = np.nan
+    return _People([[(k, 1.0, None)] for k in kp], partial(keypoints_to_body, layout=layout), L, None)
+
+
+def _source(path: Path, image_size, first_image_id, entry, layout=None):
     """:class:`_People` of a multi-person file (or OpenPose folder), else the file's JSON content."""
     if entry is not None and path.suffix.lower() != ".npz":
         raise MotionPriorError(f"{path}: entry names a video of a VideoPose3D .npz file")
+    if layout is not None and path.suffix.lower() != ".npy":
+        raise MotionPriorError(f"{path}: layout names the keypoint order of a .npy array; the other files say theirs")
     if path.is_dir():
         files = sorted(path.glob("*_keypoints.json")) or sorted(path.glob("*.json"))
         if not files:
@@ -185,6 +233,8 @@ def _source(path: Path, image_size, first_image_id, entry):
         return _openpose(files, [read_json(f) for f in files], image_size)
     if not path.is_file():
         raise MotionPriorError(f"{path}: no such file or folder")
+    if path.suffix.lower() == ".npy":
+        return _array(path, layout)
     if path.suffix.lower() == ".npz":
         people, layout, size = videopose3d_people(path, entry)
         return _People(people, partial(keypoints_to_body, layout=layout), len(LAYOUTS[layout]),

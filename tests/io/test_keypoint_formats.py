@@ -413,3 +413,37 @@ def test_detector_track_ids_are_followed_where_the_file_has_them(tmp_path):
         r["idx"] = 0
     p.write_text(json.dumps(rows))
     np.testing.assert_allclose(load_keypoints(p).points[8], nearest.points[8])
+
+
+def test_numpy_arrays_are_read_in_the_layout_named(tmp_path):
+    from motionprior.io.keypoint_layouts import H36M_KEYPOINTS
+
+    pts = _body(T=4, seed=6)
+    h36m = layout_from_body(pts, H36M_KEYPOINTS, conf=0.7)
+    h36m[:, H36M_KEYPOINTS.index("nose"), :2] = pts[:, J["head"]]
+    h36m[:, H36M_KEYPOINTS.index("head_top"), :2] = pts[:, J["head"]]
+    h36m[2, H36M_KEYPOINTS.index("left_knee"), 2] = 0.0                 # confidence 0: missing
+    p = tmp_path / "pose2d.npy"
+    np.save(p, h36m)
+    with pytest.raises(MotionPriorError, match="COCO's or Human3.6M's order; say which with layout="):
+        load_keypoints(p)
+    got = load_keypoints(p, layout="h36m", fps=50)
+    np.testing.assert_allclose(got.points[:, J["r_elbow"]], pts[:, J["r_elbow"]], atol=1e-4)
+    np.testing.assert_allclose(got.points[:, J["head"]], pts[:, J["head"]], atol=1e-4)
+    assert np.isnan(got.points[2, J["l_knee"]]).all() and np.isfinite(got.points[1, J["l_knee"]]).all()
+    assert np.allclose(got.confidence[0, J["r_elbow"]], 0.7) and got.fps == 50.0
+    as_coco = load_keypoints(p, layout="coco")          # the same array read as COCO: other points
+    assert not np.allclose(as_coco.points[0, J["r_elbow"]], pts[0, J["r_elbow"]], atol=1.0)
+    halpe = layout_from_body(pts, HALPE26_KEYPOINTS)[..., :2]           # 26: one layout, no confidence
+    np.save(p, halpe)
+    np.testing.assert_allclose(load_keypoints(p).points[:, J["l_toe"]], pts[:, J["l_toe"]], atol=1e-4)
+    with pytest.raises(MotionPriorError, match="layout 'coco' has 17 keypoints; the array has 26"):
+        load_keypoints(p, layout="coco")
+    np.save(p, np.zeros((4, 21, 2)))
+    with pytest.raises(MotionPriorError, match="no layout has 21 keypoints"):
+        load_keypoints(p)
+    np.save(p, np.zeros((4, 26)))
+    with pytest.raises(MotionPriorError, match=r"must be \(T, L, 2\) or \(T, L, 3\).*got \(4, 26\)"):
+        load_keypoints(p)
+    with pytest.raises(MotionPriorError, match="layout names the keypoint order of a .npy array"):
+        load_keypoints(tmp_path / "x.json", layout="coco")
