@@ -246,10 +246,10 @@ def cmd_detect(args) -> None:
     for p in written:
         print(f"  {p}")
     if prior is not None:  # the same lift as `motionprior lift detections.json --video VIDEO`
-        from .pipeline import lift_keypoints
+        from .pipeline import LIFT_MIN_CONFIDENCE, lift_keypoints
 
         lift = lift_keypoints(kp, prior, fps=fps)
-        _report_lift(lift, kp.num_frames, 0.2, _write_lift(out, lift, frames, fps))
+        _report_lift(lift, kp.num_frames, LIFT_MIN_CONFIDENCE, _write_lift(out, lift, frames, fps))
 
 
 def _box(text: str) -> list[float]:

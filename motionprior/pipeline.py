@@ -140,7 +140,12 @@ class KeypointsReconstruction:
     swaps: dict[str, np.ndarray]
 
 
-def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = None, min_confidence: float = 0.2,
+#: :func:`lift_keypoints`' default: points under this confidence count as missing.
+LIFT_MIN_CONFIDENCE = 0.2
+
+
+def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = None,
+                   min_confidence: float = LIFT_MIN_CONFIDENCE,
                    fps: float | None = None, image_size: tuple[int, int] | None = None,
                    undo_swaps: bool = True) -> KeypointsReconstruction:
     """Lift a 2D detector's keypoints to 3D (no tracking): any file :func:`~motionprior.io.

@@ -60,10 +60,11 @@ import numpy as np
 
 from ..errors import MotionPriorError
 from .keypoint_layouts import (COCO_KEYPOINTS, LAYOUTS, OPENPOSE_BODY25, OPENPOSE_COCO18, coco_to_body,
-                               keypoints_to_body, openpose_to_body)
+                               keypoint_array, keypoints_to_body, openpose_to_body)
 from .keypoint_readers import coco_people, is_mmpose, kind, mmpose_people, openpose_people, videopose3d_people
 from .keypoints2d import Keypoints2D, keypoints_from_json, read_json
-from .people import follow_from_box, follow_person, follow_track_id, has_track_ids, id_tracks, person_tracks
+from .people import (box_start, first_start, follow_from_box, follow_person, follow_track_id, has_track_ids,
+                     id_tracks, person_tracks)
 
 __all__ = ["COCO_KEYPOINTS", "OPENPOSE_BODY25", "OPENPOSE_COCO18", "coco_to_body", "load_keypoints", "load_people",
            "openpose_to_body"]
@@ -136,10 +137,11 @@ def load_keypoints(path: str | os.PathLike, image_size: tuple[int, int] | None =
         if box is not None:
             raise MotionPriorError(f"{path}: box picks one of several people; this file holds one person per frame")
         return _single(src, path, image_size, fps)
-    chosen = follow_person(src.people) if box is None else follow_from_box(src.people, frame, box, str(path))
     if track_ids and has_track_ids(src.people):
-        start = chosen[frame] if box is not None else next(p for p in chosen if p is not None)
+        start = first_start(src.people) if box is None else box_start(src.people, frame, box, str(path))
         chosen = follow_track_id(src.people, start)
+    else:
+        chosen = follow_person(src.people) if box is None else follow_from_box(src.people, frame, box, str(path))
     return _given(*src.to_body(_stack(chosen, src.count)), src.size, fps, str(path))
 
 
@@ -214,8 +216,7 @@ def _array(path: Path, layout: str | None) -> _People:
         raise MotionPriorError(f"{path}: unknown keypoint layout {layout!r}; expected one of {sorted(LAYOUTS)}")
     if L != len(LAYOUTS[layout]):
         raise MotionPriorError(f"{path}: layout {layout!r} has {len(LAYOUTS[layout])} keypoints; the array has {L}")
-    if kp.shape[2] == 2:
-        kp = np.concatenate([kp, np.ones(kp.shape[:2] + (1,))], -1)
+    kp = keypoint_array(kp, (L,), str(path))
     kp[~np.isfinite(kp).all(-1) | (kp[..., 2] <= 0)] = np.nan
     return _People([[(k, 1.0, None)] for k in kp], partial(keypoints_to_body, layout=layout), L, None)
 

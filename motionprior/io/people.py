@@ -76,9 +76,9 @@ def check_box(box, where: str) -> tuple[float, float, float, float]:
     return b
 
 
-def follow_from_box(people: list, frame: int, box, where: str) -> list[np.ndarray | None]:
-    """:func:`follow_person` from the person of frame ``frame`` with the most keypoints inside
-    ``box`` ``(x0, y0, x1, y1)`` pixels (ties: the best score), forward and backward from there."""
+def box_start(people: list, frame: int, box, where: str) -> np.ndarray:
+    """The person of frame ``frame`` with the most keypoints inside ``box`` ``(x0, y0, x1, y1)``
+    pixels (ties: the best score): their keypoint array, one of ``people``'s."""
     if not 0 <= frame < len(people):
         raise MotionPriorError(f"{where}: frame {frame} is outside the keypoints' {len(people)} frames")
     x0, y0, x1, y1 = check_box(box, where)
@@ -90,7 +90,18 @@ def follow_from_box(people: list, frame: int, box, where: str) -> list[np.ndarra
     cands = [c for c in people[frame] if inside(c[0]) > 0]
     if not cands:
         raise MotionPriorError(f"{where}: no person of frame {frame} has a keypoint inside the box {list(box)}")
-    start = max(cands, key=lambda c: (inside(c[0]), c[1]))[0]
+    return max(cands, key=lambda c: (inside(c[0]), c[1]))[0]
+
+
+def first_start(people: list) -> np.ndarray | None:
+    """The person :func:`follow_person` starts from by default: the first frame with anyone's
+    most confident (``None`` for a file with nobody)."""
+    return next((max(cands, key=lambda c: c[1])[0] for cands in people if cands), None)
+
+
+def follow_from_box(people: list, frame: int, box, where: str) -> list[np.ndarray | None]:
+    """:func:`follow_person` from :func:`box_start`, forward and backward from frame ``frame``."""
+    start = box_start(people, frame, box, where)
     before = follow_person(people[:frame][::-1], start)[::-1]
     return before + [start] + follow_person(people[frame + 1:], start)
 

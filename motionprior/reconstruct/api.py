@@ -56,10 +56,10 @@ def _validate(points2d, confidence, prior) -> tuple[torch.Tensor, torch.Tensor, 
         mask &= conf > 0
     if not mask.any():
         raise MotionPriorError("every 2D point is missing (NaN or confidence 0); nothing to reconstruct")
-    m = mask[..., None]
+    m, two = mask[..., None], mask.sum(1) >= 2
     extent = torch.where(m, pts, -torch.inf).amax(1) - torch.where(m, pts, torch.inf).amin(1)  # (T, 2)
-    span = float(extent[mask.sum(1) >= 2].amax()) if bool((mask.sum(1) >= 2).any()) else 0.0  # the widest frame's
-    if span < MIN_BODY_PX and mask.sum(1).max() >= 2:
+    span = float(extent[two].amax()) if bool(two.any()) else math.inf  # the widest frame's, over the points seen
+    if span < MIN_BODY_PX:
         raise MotionPriorError(f"the 2D body spans at most {span:.3g} px in any frame; points2d must be pixels "
                                f"(normalised coordinates? multiply u by the image width and v by its height)")
     names = tuple(prior.layout.joint_names)
