@@ -273,8 +273,10 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     n_obs = 2.0 * m.sum(1)                                                               # (B,)
     yt = (y - offset.to(dt)[:, None]) * m[..., None]                                     # (B, P, 2)
     z = torch.einsum("bik,bpi->bpk", Pu, yt)                                             # (B, P, 3)
-    Mz = (z.reshape(-1, P * 3) @ mom.basis.reshape(P * 3, K * R)).reshape(-1, K, R)[rows_b, comps, :r0]
-    ymu = (z.reshape(-1, P * 3) @ mom.means)[rows_b, comps]
+    zf = z.reshape(B, P * 3)
+    basis = mom.basis if r0 == R else mom.basis[..., :r0]  # the screen's product in its leading directions only
+    Mz = (zf @ basis.reshape(P * 3, K * r0)).reshape(B, K, r0)[rows_b, comps]
+    ymu = (zf @ mom.means)[rows_b, comps]
     yy = (yt * yt).sum((1, 2))                                                           # (B,)
     # one leftover variance per (snippet, component): the observed points' share of what the
     # rank-r0 solve leaves out, as a mean over observed coordinates
