@@ -20,9 +20,9 @@ def level_affines(affines: torch.Tensor, level: int) -> torch.Tensor:
     if level == 0:
         return affines
     f = 0.5 ** level
-    out = affines * f
-    out[..., 2] = out[..., 2] + 0.5 * f - 0.5  # (x + 0.5) / 2^l - 0.5
-    return out
+    shift = torch.zeros(2, 3, dtype=affines.dtype, device=affines.device)
+    shift[:, 2] = 0.5 * f - 0.5  # (x + 0.5) / 2^l - 0.5
+    return affines * f + shift
 
 
 def sample_parts(image: torch.Tensor, affines: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
@@ -45,14 +45,33 @@ def sample_parts(image: torch.Tensor, affines: torch.Tensor, size: tuple[int, in
                 [11., 12.]])
     """
     Q = affines.shape[0]
-    H, W = image.shape[-2:]
+    C, H, W = image.shape
     # the template-to-image map gives the sampling grid directly (kornia's warp_affine, which
-    # takes the inverse map and inverts it again, gives the same; see the tests)
-    xy = torch.einsum("qij,hwj->qhwi", affines, template_grid(size, affines.dtype, affines.device))
-    scale = torch.tensor([2.0 / max(W - 1, 1), 2.0 / max(H - 1, 1)], dtype=xy.dtype, device=xy.device)
-    grid = xy * scale - 1.0                                              # align_corners=True
+    # takes the inverse map and inverts it again, gives the same; see the tests): composed
+    # with the grid's normalised coordinates on both sides, it is affine_grid's theta (a few
+    # ops per call instead of an einsum's dozen, on the fit's hot path)
+    theta = affines @ _from_normalised(size, affines.dtype, affines.device) * _to_normalised(
+        H, W, affines.dtype, affines.device) - _MINUS_ONE.to(affines)
+    grid = F.affine_grid(theta, [Q, C, *size], align_corners=True)
     src = image[None].expand(Q, *image.shape)
     return F.grid_sample(src, grid, mode="bilinear", padding_mode="zeros", align_corners=True)
+
+
+#: Subtracted from the image-normalised map's translation (pixel 0 is -1).
+_MINUS_ONE = torch.tensor([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
+
+
+@functools.lru_cache(maxsize=32)
+def _from_normalised(size: tuple[int, int], dtype, device) -> torch.Tensor:
+    """``(3, 3)``: template coordinates normalised to [-1, 1] (align_corners) -> template pixels."""
+    a, b = 0.5 * (size[1] - 1), 0.5 * (size[0] - 1)
+    return torch.tensor([[a, 0.0, a], [0.0, b, b], [0.0, 0.0, 1.0]], dtype=dtype, device=device)
+
+
+@functools.lru_cache(maxsize=32)
+def _to_normalised(H: int, W: int, dtype, device) -> torch.Tensor:
+    """``(2, 1)``: image pixels -> coordinates normalised to [-1, 1] (align_corners), as scales."""
+    return torch.tensor([[2.0 / max(W - 1, 1)], [2.0 / max(H - 1, 1)]], dtype=dtype, device=device)
 
 
 def sample_parts_kornia(image: torch.Tensor, affines: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:

@@ -56,6 +56,10 @@ MIN_TORSO_WIDTH = 0.38
 END_EXTENSION = {"head": 0.35, "hand": 0.3, "foot": 0.15}
 
 
+#: ``v @ _TURN`` turns ``(..., 2)`` vectors by +90 degrees in the image: ``(x, y) -> (-y, x)``.
+_TURN = torch.tensor([[0.0, 1.0], [-1.0, 0.0]])
+
+
 def _direction(angle: torch.Tensor) -> torch.Tensor:
     return torch.stack([torch.sin(angle), -torch.cos(angle)], -1)
 
@@ -137,7 +141,7 @@ def body_points(params: torch.Tensor, const: BodyConstants) -> torch.Tensor:
     ang = params[..., _ANGLES_T]
     seg = params[..., _LENGTHS_T, None] * _direction(ang)                                        # (..., 14, 2)
     up = seg[..., 0, :] / params[..., 3:4]
-    right = torch.stack([-up[..., 1], up[..., 0]], -1)
+    right = up @ _TURN.to(up)
     lateral = params[..., 6:10, None] * right[..., None, :]                                    # (..., 4, 2)
     V = torch.cat([seg, lateral], -2)
     return params[..., None, 0:2] + const.chain.to(params) @ V
@@ -171,7 +175,7 @@ def part_affines(params: torch.Tensor, const: BodyConstants, size: tuple[int, in
     a, b, width = part_segments(params, const, points)
     along = (b - a) / max(w - 1, 1)
     d = b - a
-    n = torch.stack([-d[..., 1], d[..., 0]], -1) / d.norm(dim=-1, keepdim=True).clamp_min(1e-6)
+    n = (d @ _TURN.to(d)) / d.norm(dim=-1, keepdim=True).clamp_min(1e-6)
     across = n * (width / max(h - 1, 1))[..., None]
     origin = a - 0.5 * width[..., None] * n
     return torch.stack([along, across, origin], -1)

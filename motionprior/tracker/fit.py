@@ -8,7 +8,8 @@ The objective of parameters ``p`` at one pyramid level is
 
 with ``rho`` kornia's Geman-McClure loss, ``T_q`` the part's multi-frame template and
 ``b_q`` how well it is known, ``vis_q`` the support map and ``area_q`` the part's image area,
-so every image pixel counts about once. All parts are fitted together by LBFGS, coarse to fine.
+so every image pixel counts about once. All parts are fitted together by L-BFGS
+(:mod:`~motionprior.tracker.lbfgs`), coarse to fine.
 """
 
 from __future__ import annotations
@@ -16,12 +17,14 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from kornia.losses import geman_mcclure_loss
 
 from .appearance import TemplateBank, inside_image, level_affines, sample_parts
 from .body import BodyConstants, body_points, parameter_scale, part_affines
 from .config import TrackerConfig
+from .lbfgs import minimize
 from .support import occlusion, part_coverage, support_maps
 
 
@@ -121,7 +124,7 @@ def image_energy(params, const: BodyConstants, image, template, known, depth, cf
         vis = visibility(params, const, image.shape[-2:], depth, cfg, level)
     w = known * vis
     rho = _robust_residual(app, template, cfg)
-    area = patch_area(A, size).detach()
+    area = patch_area(A.detach(), size)
     e = (area * (w * rho).mean((1, 2))).sum()
     if not with_details:
         return e
@@ -153,17 +156,27 @@ def prediction_energy(points: torch.Tensor, predictions: list[Prediction]) -> to
     return e
 
 
+@functools.lru_cache(maxsize=8)
+def _bounds(lengths: tuple[float, ...], slack: float) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    L = torch.tensor(lengths)
+    idx = (L > 0).nonzero().flatten()
+    return idx, 0.1 * L[idx], slack * L[idx]
+
+
+def _length_bounds(const: BodyConstants, slack: float):
+    """``(index, low, high)`` of the length parameters and their bounds (built once per person)."""
+    return _bounds(tuple(const.lengths.tolist()), float(slack))
+
+
 def prior_energy(params, const: BodyConstants, init_params, predictions: list[Prediction], cfg: TrackerConfig,
                  points: torch.Tensor | None = None):
     """Prediction, segment-length and shape terms."""
     pts = body_points(params, const) if points is None else points
     e = prediction_energy(pts, predictions)
-    L = const.lengths
-    is_len = L > 0
-    ln = params[is_len]
-    hi = torch.relu(ln - cfg.length_slack * L[is_len])
-    lo = torch.relu(0.1 * L[is_len] - ln)
-    e = e + (hi * hi + lo * lo).sum()
+    idx, low, high = _length_bounds(const, cfg.length_slack)
+    ln = params[..., idx]
+    out = ln - ln.clamp(low.to(ln), high.to(ln))  # beyond [0.1, slack] x the initial length
+    e = e + (out * out).sum()
     if cfg.shape_weight > 0:
         d = params[6:10] - init_params[6:10]
         e = e + cfg.shape_weight * (d * d).sum()
@@ -184,27 +197,25 @@ def fit_frame(pyramid: list[torch.Tensor], bank: TemplateBank, const: BodyConsta
         predictions: point predictions (motion, 3D feedback).
     """
     scale = parameter_scale(const).to(start)
-    z = torch.zeros_like(start, requires_grad=True)
+    x = np.zeros(start.shape[-1])
     levels = min(cfg.levels, len(pyramid))
     for level in reversed(range(levels)):
         tmpl, known = bank.template(level), bank.weight(level)
         image = pyramid[level]
         with torch.no_grad():  # the support maps change little within a frame
-            vis = visibility(start + z * scale, const, image.shape[-2:], depth, cfg, level)
-        opt = torch.optim.LBFGS([z], lr=1.0, max_iter=cfg.iterations, line_search_fn="strong_wolfe",
-                                tolerance_grad=1e-5, tolerance_change=1e-7)
+            vis = visibility(start + torch.as_tensor(x).to(start) * scale, const, image.shape[-2:], depth, cfg, level)
 
-        def closure():
-            opt.zero_grad()
+        def objective(x_np: np.ndarray) -> tuple[float, np.ndarray]:
+            z = torch.as_tensor(x_np).to(start).requires_grad_()
             p = start + z * scale
             pts = body_points(p, const)  # shared by both terms
             e = image_energy(p, const, image, tmpl, known, depth, cfg, level, vis=vis, points=pts) + prior_energy(
                 p, const, init_params, predictions, cfg, points=pts)
             e.backward()
-            return e
+            return float(e.detach()), z.grad.double().numpy()
 
-        opt.step(closure)
-    return evaluate_frame(pyramid, bank, const, start + z.detach() * scale, depth, cfg)
+        x = minimize(objective, x, cfg.iterations, tolerance_grad=1e-5, tolerance_change=1e-7)
+    return evaluate_frame(pyramid, bank, const, start + torch.as_tensor(x).to(start) * scale, depth, cfg)
 
 
 def frame_energy(pyramid, bank: TemplateBank, const: BodyConstants, params: torch.Tensor, init_params: torch.Tensor,
