@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import torch
 
@@ -144,6 +144,14 @@ class PriorMoments:
     leftover: torch.Tensor
     basis: torch.Tensor
     means: torch.Tensor
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def leading_basis(self, r0: int) -> torch.Tensor:
+        """``(3 P, K * r0)``: :attr:`basis` in each component's ``r0`` leading directions, laid
+        out for one product (built once per ``r0``, kept with these moments)."""
+        if r0 not in self._cache:
+            self._cache[r0] = self.basis[..., :r0].reshape(self.basis.shape[0], -1).contiguous()
+        return self._cache[r0]
 
     @classmethod
     def from_tensors(cls, pt: PriorTensors) -> "PriorMoments":
@@ -274,8 +282,7 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     yt = (y - offset.to(dt)[:, None]) * m[..., None]                                     # (B, P, 2)
     z = torch.einsum("bik,bpi->bpk", Pu, yt)                                             # (B, P, 3)
     zf = z.reshape(B, P * 3)
-    basis = mom.basis if r0 == R else mom.basis[..., :r0]  # the screen's product in its leading directions only
-    Mz = (zf @ basis.reshape(P * 3, K * r0)).reshape(B, K, r0)[rows_b, comps]
+    Mz = (zf @ mom.leading_basis(r0)).reshape(B, K, r0)[rows_b, comps]  # a screen: its leading directions only
     ymu = (zf @ mom.means)[rows_b, comps]
     yy = (yt * yt).sum((1, 2))                                                           # (B,)
     # one leftover variance per (snippet, component): the observed points' share of what the
