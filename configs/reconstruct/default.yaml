@@ -14,6 +14,7 @@ top_components: 8     # components given the exact E-steps
 exact_dim: 150        # leading directions of the global covariance for the exact E-step
 exact_iters: 1        # camera and weight updates after exact E-steps, before the last one
 exact_screen_dim: 90  # > 0: rank the top components by an exact E-step in this many directions first (faster)
+exact_screen_missing: true  # that screen for windows with missing points too (false: all their components in full)
 exact_components: 2   # components given the full exact_dim solve after that screen
 exact_hypothesis_gap: 50.0  # nats: hypotheses this far behind their window's best keep the screen's solution (0: all solved in full)
 iter_screen_dim: 30   # > 0: the exact_iters E-steps solve in full only the best component in this many directions

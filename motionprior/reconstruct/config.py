@@ -42,15 +42,23 @@ class ReconstructConfig:
             E-step uses each component's dense covariance.
         exact_iters: camera and weight updates after exact E-steps, before the final one.
         exact_screen_dim: when > 0, the final E-step first ranks the ``top_components`` of every
-            window whose points are all observed by an exact E-step in this many leading
-            directions (from the leading blocks of the same image terms), and solves only the
-            best ``exact_components`` in full ``exact_dim``; windows with missing points have
-            all solved in full (there the ranking is less reliable: with it, 20 % missing
-            points gave 4.5 % flips on the other seven held-out motions, against 3.0 %). 90
+            window (of every window whose points are all observed, without
+            ``exact_screen_missing``) by an exact E-step in this many leading directions (from
+            the leading blocks of the same image terms), and solves only the best
+            ``exact_components`` in full ``exact_dim``. 90
             with 2 components gives the eight held-out motions' a / b / d 42.1 / 47.7 / 44.9 mm
             against 42.0 / 47.5 / 44.8 with all 8 solved in full (flips 0.2 / 0.6 / 2.0 against
             0.3 / 0.7 / 2.4 %), about 1.1x faster on clean 2D; 60 directions with 3 components
             cost 0.9 mm on a, 45 with 2 up to 1.5 mm.
+        exact_screen_missing: with ``exact_screen_dim``, rank the windows with missing points
+            too; ``False`` solves all their components in full. Held-out CMU (20 % missing /
+            all corruptions together, P-MPJPE and flips), ranked against solved in full: 8
+            motions c 47.5 / 0.9 % against 47.3 / 1.1 %, e 50.1 / 1.7 % against 51.2 / 2.4 %;
+            15 motions c 54.1 / 1.9 % against 54.0 / 2.3 %, e 54.7 / 1.3 % against 55.2 /
+            1.8 %, and at other cameras (seed 1) c 56.4 / 2.3 % against 55.8 / 2.5 %, e 59.3 /
+            2.7 % against 57.3 / 1.8 %; cross-rig c 56.1 / 0.8 % against 56.0 / 0.3 %, e
+            67.6 / 0.2 % against 67.2 / 0.5 %. About 1.15x faster with 20 % missing points on
+            the benchmark's walk, 1.3-1.7x on the evaluation's cases.
         exact_components: components per hypothesis given the full solve after that screen.
         exact_hypothesis_gap: nats; with ``exact_screen_dim``, a hypothesis whose best ranking
             score is more than this behind the best of its window keeps the ranking's solution
@@ -126,6 +134,7 @@ class ReconstructConfig:
     exact_dim: int = 150
     exact_iters: int = 1
     exact_screen_dim: int = 90
+    exact_screen_missing: bool = True
     exact_components: int = 2
     exact_hypothesis_gap: float = 50.0
     iter_screen_dim: int = 30

@@ -317,10 +317,8 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         half *= 0.6
         if cfg.robust:
             w = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, rate=rate)[1]
-    # with missing points the leading directions rank the components less reliably: those
-    # windows have all their components solved in full
     comps, log_post, x, approx = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=screen,
-                                ranked=mb.all(1), group=H)
+                                ranked=None if cfg.exact_screen_missing else mb.all(1), group=H)
     best = log_post.argmax(1)
     comp = comps[ar, best]
     resid = yb - project(x, theta, scale, offset, cfg.pitch, cfg.roll)

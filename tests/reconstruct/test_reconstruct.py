@@ -172,7 +172,8 @@ def test_the_fast_preset_solves_fewer_hypotheses_and_components_and_still_lifts(
     assert fast.joints3d.shape == default.joints3d.shape
 
 
-def test_windows_with_missing_points_solve_every_component_in_full(synth, walk, monkeypatch):
+@pytest.mark.parametrize("screen_missing", [True, False])
+def test_windows_with_missing_points_are_screened_or_solved_in_full(synth, walk, monkeypatch, screen_missing):
     import importlib
 
     solver = importlib.import_module("motionprior.reconstruct.solver")
@@ -188,10 +189,11 @@ def test_windows_with_missing_points_solve_every_component_in_full(synth, walk, 
         return real(st, terms, comps, *args, **kw)
 
     monkeypatch.setattr(solver, "component_posteriors", spy)
-    cfg = ReconstructConfig(ground_contact=False)
+    cfg = ReconstructConfig(ground_contact=False, exact_screen_missing=screen_missing)
     reconstruct(y, prior, config=cfg)
     rows = lambda dim, width: sum(r for d, c, r in calls if (d, c) == (dim, width))
-    assert rows(cfg.exact_dim, 8) == 3 * cfg.keep_hypotheses
+    # without the screen for them, the 3 windows with a missing point solve all 8 in full
+    assert rows(cfg.exact_dim, 8) == (0 if screen_missing else 3 * cfg.keep_hypotheses)
     assert rows(cfg.exact_screen_dim, 8) >= rows(cfg.exact_dim, 2) > 0
 
 
