@@ -40,7 +40,7 @@ def sample_parts(image: torch.Tensor, affines: torch.Tensor, size: tuple[int, in
         >>> import torch
         >>> img = torch.arange(20.0).reshape(1, 4, 5)
         >>> A = torch.tensor([[[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]]])       # shift by (1, 1)
-        >>> sample_parts(img, A, (2, 2))[0, 0]
+        >>> sample_parts(img, A, (2, 2))[0, 0].round(decimals=4)   # bilinear: exact up to rounding
         tensor([[ 6.,  7.],
                 [11., 12.]])
     """
