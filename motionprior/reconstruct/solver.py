@@ -204,21 +204,21 @@ def em_score(log_post: torch.Tensor, w: torch.Tensor, mask: torch.Tensor, resid:
 
 
 def _distinct_best(theta: torch.Tensor, score: torch.Tensor, keep: int, min_gap: float = 0.35):
-    """Indices ``(N, keep)`` of the best-scoring hypotheses whose yaws differ by > ``min_gap``."""
+    """Indices ``(N, keep)`` of the best-scoring hypotheses whose yaws differ by > ``min_gap``
+    (greedy in score order; where fewer are distinct, the best fills the rest)."""
     order = score.argsort(1, descending=True)
     N, H = score.shape
-    chosen = torch.zeros(N, keep, dtype=torch.long)
-    for n in range(N):
-        picked: list[int] = []
-        for h in order[n].tolist():
-            d = [abs(math.remainder(float(theta[n, h] - theta[n, k]), 2 * math.pi)) for k in picked]
-            if all(v > min_gap for v in d):
-                picked.append(h)
-            if len(picked) == keep:
-                break
-        while len(picked) < keep:  # fewer distinct yaws than asked: repeat the best
-            picked.append(picked[0])
-        chosen[n] = torch.tensor(picked)
+    yaw = theta.gather(1, order)                                       # in score order
+    picked = torch.zeros(N, H, dtype=torch.bool)
+    count = torch.zeros(N, dtype=torch.long)
+    for i in range(H):  # one step per rank, all windows at once
+        gap = (torch.remainder(yaw[:, i, None] - yaw[:, :i] + math.pi, 2 * math.pi) - math.pi).abs()
+        ok = ((gap > min_gap) | ~picked[:, :i]).all(1) & (count < keep)
+        picked[:, i] = ok
+        count += ok
+    chosen = order[:, :1].repeat(1, keep)
+    rows, cols = picked.nonzero(as_tuple=True)
+    chosen[rows, picked.cumsum(1)[rows, cols] - 1] = order[rows, cols]
     return chosen
 
 
