@@ -63,3 +63,10 @@ def test_strong_wolfe_step_meets_both_conditions():
     assert f <= f0 + 1e-4 * t * (g0 @ d)
     assert abs(g @ d) <= 0.9 * abs(g0 @ d)
     np.testing.assert_allclose((f, *g), (_rosenbrock(x + t * d)[0], *_rosenbrock(x + t * d)[1]))
+
+
+def test_minimize_does_not_step_into_a_nan_objective():
+    # finite at the start, NaN everywhere else: the line search finds no better point, so x0 stays
+    x0 = np.array([0.5, -0.25])
+    fun = lambda x: (1.0, np.ones(2)) if np.array_equal(x, x0) else (float("nan"), np.full(2, np.nan))
+    np.testing.assert_array_equal(minimize(fun, x0, max_iter=10), x0)
