@@ -157,15 +157,16 @@ def prediction_energy(points: torch.Tensor, predictions: list[Prediction]) -> to
 
 
 @functools.lru_cache(maxsize=8)
-def _bounds(lengths: tuple[float, ...], slack: float) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    L = torch.tensor(lengths)
+def _bounds(lengths: tuple[float, ...], slack: float, dtype) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    L = torch.tensor(lengths, dtype=dtype)
     idx = (L > 0).nonzero().flatten()
     return idx, 0.1 * L[idx], slack * L[idx]
 
 
 def _length_bounds(const: BodyConstants, slack: float):
-    """``(index, low, high)`` of the length parameters and their bounds (built once per person)."""
-    return _bounds(tuple(const.lengths.tolist()), float(slack))
+    """``(index, low, high)`` of the length parameters and their bounds (built once per person
+    and slack: the fit evaluates them thousands of times)."""
+    return _bounds(tuple(const.lengths.tolist()), float(slack), const.lengths.dtype)
 
 
 def prior_energy(params, const: BodyConstants, init_params, predictions: list[Prediction], cfg: TrackerConfig,
