@@ -41,11 +41,14 @@ def kind(data) -> str:
     return f"an object with keys {sorted(data)[:8]}" if isinstance(data, dict) else f"a JSON {type(data).__name__}"
 
 
-def _one_count(people, where: str) -> int:
+def _one_count(people, where: str, default: int = 17, mixed: str | None = None) -> int:
+    """The keypoint count of every detection (``default`` for a file with nobody); a file
+    mixing counts is refused (``mixed``: the error's text, after ``where``)."""
     counts = {c[0].shape[0] for frame in people for c in frame}
     if len(counts) > 1:
-        raise MotionPriorError(f"{where}: the entries mix keypoint counts {sorted(counts)}; one layout per file")
-    return counts.pop() if counts else 17
+        raise MotionPriorError(f"{where}: " + (mixed or f"the entries mix keypoint counts {sorted(counts)}; one "
+                                                        "layout per file"))
+    return counts.pop() if counts else default
 
 
 def _frame_of_name(image_id: str, where: str) -> int:
@@ -200,10 +203,8 @@ def openpose_people(files: list[Path], docs: list):
                                  _hand(person, "hand_right_keypoints_2d", where)])
             kp[kp[:, 2] <= 0] = np.nan
             people[t].append((kp, float(np.nansum(pose[:, 2])), _track_id(person.get("person_id"))))
-    counts = {c[0].shape[0] for frame in people for c in frame}
-    if len(counts) > 1:
-        raise MotionPriorError(f"{files[0].parent}: the files mix BODY_25 and COCO-18 keypoints")
-    return people, (counts.pop() if counts else 25 + 2 * _HAND)
+    return people, _one_count(people, str(files[0].parent), default=25 + 2 * _HAND,
+                              mixed="the files mix BODY_25 and COCO-18 keypoints")
 
 
 def videopose3d_people(path: Path, entry: str | None):

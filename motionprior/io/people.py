@@ -157,7 +157,11 @@ def has_track_ids(people: list) -> bool:
 def follow_track_id(people: list, start: np.ndarray) -> list[np.ndarray | None]:
     """The detections with the track id of detection ``start`` (one of ``people``'s keypoint
     arrays), ``None`` in the frames without it."""
-    pid = next(c[2] for frame in people for c in frame if c[0] is start)
+    return _id_track(people, next(c[2] for frame in people for c in frame if c[0] is start))
+
+
+def _id_track(people: list, pid) -> list[np.ndarray | None]:
+    """The detections with track id ``pid``, ``None`` in the frames without it."""
     return [next((c[0] for c in frame if c[2] == pid), None) for frame in people]
 
 
@@ -176,7 +180,7 @@ def id_tracks(people: list, min_frames: int = 1) -> list[list[np.ndarray | None]
     for t, frame in enumerate(people):
         for c in frame:
             first.setdefault(c[2], t)
-    tracks = {pid: [next((c[0] for c in frame if c[2] == pid), None) for frame in people] for pid in first}
+    tracks = {pid: _id_track(people, pid) for pid in first}
     count = {pid: sum(p is not None for p in tr) for pid, tr in tracks.items()}
     keep = sorted((pid for pid in tracks if count[pid] >= min_frames), key=lambda pid: (-count[pid], first[pid]))
     return [tracks[pid] for pid in keep]

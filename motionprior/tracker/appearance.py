@@ -19,10 +19,15 @@ def level_affines(affines: torch.Tensor, level: int) -> torch.Tensor:
     ``level`` (each level halves the image; pixel centres at integers)."""
     if level == 0:
         return affines
-    f = 0.5 ** level
-    shift = torch.zeros(2, 3, dtype=affines.dtype, device=affines.device)
-    shift[:, 2] = 0.5 * f - 0.5  # (x + 0.5) / 2^l - 0.5
-    return affines * f + shift
+    return affines * 0.5 ** level + _level_shift(level, affines.dtype, affines.device)
+
+
+@functools.lru_cache(maxsize=32)
+def _level_shift(level: int, dtype, device) -> torch.Tensor:
+    """``(2, 3)``: the translation of :func:`level_affines`, ``(x + 0.5) / 2^l - 0.5``."""
+    shift = torch.zeros(2, 3, dtype=dtype, device=device)
+    shift[:, 2] = 0.5 * 0.5 ** level - 0.5
+    return shift
 
 
 def sample_parts(image: torch.Tensor, affines: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:

@@ -28,7 +28,7 @@ part with ``Q = 14`` in :data:`~motionprior.body_parts.PART_NAMES` order.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import torch
 
@@ -89,6 +89,16 @@ class BodyConstants:
     chest_fraction: float
     lengths: torch.Tensor
     chain: torch.Tensor
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def length_bounds(self, slack: float) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """``(index, low, high)``: the length parameters and their bounds, 0.1 and ``slack``
+        times the initial lengths (kept per ``slack``: the fit evaluates them thousands of times)."""
+        key = float(slack)
+        if key not in self._cache:
+            idx = (self.lengths > 0).nonzero().flatten()
+            self._cache[key] = (idx, 0.1 * self.lengths[idx], key * self.lengths[idx])
+        return self._cache[key]
 
 
 #: Parameters holding the angle, and the length, of the 14 segments the chain is built from:

@@ -156,25 +156,12 @@ def prediction_energy(points: torch.Tensor, predictions: list[Prediction]) -> to
     return e
 
 
-@functools.lru_cache(maxsize=8)
-def _bounds(lengths: tuple[float, ...], slack: float, dtype) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    L = torch.tensor(lengths, dtype=dtype)
-    idx = (L > 0).nonzero().flatten()
-    return idx, 0.1 * L[idx], slack * L[idx]
-
-
-def _length_bounds(const: BodyConstants, slack: float):
-    """``(index, low, high)`` of the length parameters and their bounds (built once per person
-    and slack: the fit evaluates them thousands of times)."""
-    return _bounds(tuple(const.lengths.tolist()), float(slack), const.lengths.dtype)
-
-
 def prior_energy(params, const: BodyConstants, init_params, predictions: list[Prediction], cfg: TrackerConfig,
                  points: torch.Tensor | None = None):
     """Prediction, segment-length and shape terms."""
     pts = body_points(params, const) if points is None else points
     e = prediction_energy(pts, predictions)
-    idx, low, high = _length_bounds(const, cfg.length_slack)
+    idx, low, high = const.length_bounds(cfg.length_slack)
     ln = params[..., idx]
     out = ln - ln.clamp(low.to(ln), high.to(ln))  # beyond [0.1, slack] x the initial length
     e = e + (out * out).sum()
