@@ -42,3 +42,4 @@ proportion_tolerance: 0.03 # relative mismatch left alone (only the excess is co
 max_bone_factor: 1.6      # proportion factors clipped to [1/1.6, 1.6]
 pitch: 0.0            # rad, known camera tilt
 roll: 0.0
+workers: 0            # threads solving the windows in parallel (0 = one per torch thread)

@@ -18,6 +18,7 @@ from .contact import gaussian_smooth
 from .image_detail import restore_image_detail
 from .exact import chosen_point_variance
 from .outliers import temporal_outliers
+from .parallel import map_parts, window_parts
 from .posterior import derived, prior_tensors
 from .proportions import MIN_FRAMES, bone_factors, prior_bone_lengths, rescale_bones
 from .result import Reconstruction
@@ -204,9 +205,11 @@ def _lift(pts: torch.Tensor, mask: torch.Tensor, conf: torch.Tensor | None, prio
     z = align_depths(chosen, starts, cfg.align_depth)
     chosen = chosen.clone()
     chosen[..., 2] += z[:, None, None]
-    var = chosen_point_variance(pt, st, hyp.component[ar, path], hyp.inlier[ar, path], hyp.theta[ar, path],
-                                hyp.scale[ar, path], hyp.offset[ar, path], cfg.sigma, cfg.pitch,
-                                cfg.roll).reshape(N, L, NUM_JOINTS)
+    comp, w_path, th_path, sc_path, off_path = (t[ar, path] for t in (hyp.component, hyp.inlier, hyp.theta,
+                                                                     hyp.scale, hyp.offset))
+    var = torch.cat(map_parts(lambda p: chosen_point_variance(pt, st, comp[p], w_path[p], th_path[p], sc_path[p],
+                                                              off_path[p], cfg.sigma, cfg.pitch, cfg.roll),
+                              window_parts(N, cfg.workers, pts.device))).reshape(N, L, NUM_JOINTS)
     var = var * (s_n / s_ref)[:, None, None] ** 2
     joints, joint_var = blend(chosen, starts, T_pad, var)
     inlier, _ = blend(hyp.inlier[ar, path].reshape(N, L, NUM_JOINTS), starts, T_pad)

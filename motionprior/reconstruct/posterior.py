@@ -305,13 +305,47 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     return coeff, log_evidence, left
 
 
+#: On the CPU, factors larger than this are split in two (:func:`cholesky_ex`).
+_UNTHREADED = 128
+
+
+def cholesky_ex(A: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """``torch.linalg.cholesky_ex`` of ``A (..., n, n)`` (lower factor, ``info``), on the CPU in
+    blocks of at most :data:`_UNTHREADED` for large ``n``.
+
+    MKL threads its factor above that size, and on small matrices the threads cost more than
+    they give (a 150 x 150 factor: 350 against 105 us per matrix with 2 threads against 1,
+    measured here); a block factor, a triangular solve and one batched product keep the same
+    factor (to rounding) on one thread. ``info`` is as ``cholesky_ex``'s: 0 where ``A`` is
+    positive definite.
+
+    Example:
+        >>> A = torch.eye(200, dtype=torch.float64).expand(3, 200, 200) * 4.0
+        >>> L, info = cholesky_ex(A)
+        >>> bool(torch.allclose(L, 2.0 * torch.eye(200, dtype=torch.float64))), info.tolist()
+        (True, [0, 0, 0])
+    """
+    n = A.shape[-1]
+    if A.device.type != "cpu" or n <= _UNTHREADED:
+        return torch.linalg.cholesky_ex(A)
+    m = n // 2
+    L11, info1 = cholesky_ex(A[..., :m, :m])
+    L21t = torch.linalg.solve_triangular(L11, A[..., m:, :m].transpose(-1, -2), upper=False)  # L21^T
+    L22, info2 = cholesky_ex(A[..., m:, m:] - L21t.transpose(-1, -2) @ L21t)
+    L = A.new_zeros(A.shape)
+    L[..., :m, :m] = L11
+    L[..., m:, :m] = L21t.transpose(-1, -2)
+    L[..., m:, m:] = L22
+    return L, torch.where(info1 != 0, info1, torch.where(info2 != 0, info2 + m, info2))
+
+
 def gaussian_solve(precision: torch.Tensor, h: torch.Tensor):
     """``(L, c, h . c)`` for ``c = precision^-1 h``: ``precision (..., n, n)`` SPD, ``h (..., n)``.
 
-    ``cholesky_ex`` skips the per-matrix error check of ``cholesky`` (about 1.6x faster on
+    :func:`cholesky_ex` skips the per-matrix error check of ``cholesky`` (about 1.6x faster on
     small batched matrices); a failed factor is reported once for the batch.
     """
-    L, info = torch.linalg.cholesky_ex(precision)
+    L, info = cholesky_ex(precision)
     if bool((info != 0).any()):
         raise MotionPriorError(f"a posterior precision is not positive definite ({int((info != 0).sum())} of "
                                f"{info.numel()} matrices); the prior's variances may be degenerate")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import torch
 
@@ -13,6 +13,7 @@ from .config import ReconstructConfig
 from .exact import (SubspaceTensors, component_posteriors, effective_weights, exact_posteriors, image_terms,
                     subspace_snippets)
 from .posterior import PriorMoments, PriorTensors, chunks, component_snippets, moment_posteriors
+from .parallel import map_parts, window_parts
 from .refine import refine_map
 from .robust import body_size, point_log_likelihood
 
@@ -245,14 +246,35 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         outlier_prior: ``(N, P)`` each point's prior outlier probability (``cfg.outlier_rate``
             for all when ``None``), e.g. from a detector's confidence.
 
+    The windows are independent: with ``cfg.workers`` threads they are solved in that many
+    contiguous parts at once (the same result as one part, to float rounding).
+
     Returns:
         :class:`Hypotheses` with ``cfg.keep_hypotheses`` per snippet.
     """
+    st = SubspaceTensors.from_tensors(pt, cfg.exact_dim) if st is None else st
+    mom = PriorMoments.from_tensors(pt) if mom is None else mom
+    parts = window_parts(y.shape[0], cfg.workers, y.device)
+    if len(parts) > 1:  # the shared caches, filled before the threads read them
+        for dim in (cfg.exact_screen_dim, cfg.iter_screen_dim):
+            if 0 < dim < st.E.shape[-1]:
+                st.leading(pt, dim)
+        mom.leading_basis(cfg.screen_rank)
+    part = lambda sl: _solve_windows(prior, pt, y[sl], mask[sl], cfg, chunk, mom, st,
+                                     None if weights0 is None else weights0[sl],
+                                     None if outlier_prior is None else outlier_prior[sl])
+    done = map_parts(part, parts)
+    if len(done) == 1:
+        return done[0]
+    return Hypotheses(*(torch.cat([getattr(h, f.name) for h in done]) for f in fields(Hypotheses)))
+
+
+def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_prior) -> Hypotheses:
+    """:func:`solve_snippets` of one part of the windows, in this thread."""
     dt = pt.means.dtype
     N, P, _ = y.shape
     H = cfg.num_yaw_starts
     K = pt.means.shape[0]
-    st = SubspaceTensors.from_tensors(pt, cfg.exact_dim) if st is None else st
     y = torch.where(mask[..., None], y.to(dt), torch.zeros_like(y, dtype=dt))
     yb, mb = y.repeat_interleave(H, 0), mask.repeat_interleave(H, 0)          # (B, P, ...)
     theta = (torch.arange(H, dtype=dt) * (2 * math.pi / H)).repeat(N)
@@ -272,7 +294,6 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         resp = prior.responsibilities(x.reshape(N * H, -1).to(prior.means.dtype)).to(dt)
         return _keep(N, H, cfg, theta, scale, offset, resp.argmax(1), x, obj, inlier, resp,
                      torch.zeros(N * H, dtype=torch.bool))
-    mom = PriorMoments.from_tensors(pt) if mom is None else mom
     final_cfg = cfg
     log_post = None
     for it in range(cfg.em_iters):

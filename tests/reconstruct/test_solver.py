@@ -1,5 +1,6 @@
 import math
 
+import pytest
 import torch
 
 from motionprior.reconstruct.solver import _distinct_best
@@ -28,3 +29,43 @@ def test_distinct_best_matches_the_greedy_choice_per_window():
     for keep in (1, 3, 5, 8):
         assert torch.equal(_distinct_best(theta, score, keep), _greedy(theta, score, keep))
     assert (_distinct_best(theta, score, 5)[:20] == score[:20].argmax(1, keepdim=True)).all()
+
+
+def test_window_parts_cover_the_windows_in_order():
+    from motionprior.reconstruct.parallel import MIN_WINDOWS_PER_WORKER, window_parts
+
+    for n, workers in ((59, 2), (60, 3), (17, 2), (100, 7)):
+        parts = window_parts(n, workers)
+        assert parts[0].start == 0 and parts[-1].stop == n
+        assert all(a.stop == b.start for a, b in zip(parts, parts[1:]))
+        sizes = [p.stop - p.start for p in parts]
+        assert len(parts) == min(workers, n // MIN_WINDOWS_PER_WORKER) and max(sizes) - min(sizes) <= 1
+    assert window_parts(MIN_WINDOWS_PER_WORKER * 2 - 1, 2) == [slice(0, MIN_WINDOWS_PER_WORKER * 2 - 1)]
+    assert len(window_parts(64, 1)) == 1
+    assert len(window_parts(64, 0)) == min(torch.get_num_threads(), 64 // MIN_WINDOWS_PER_WORKER)
+    assert len(window_parts(64, 0, "meta")) == 1  # one stream of kernels off the CPU
+
+
+def test_threads_give_the_serial_solution(synth):
+    import numpy as np
+
+    from motionprior import reconstruct
+    from motionprior.camera import project
+    from motionprior.errors import MotionPriorError
+    from motionprior.reconstruct import ReconstructConfig
+    from motionprior.synth import generate_motion
+
+    prior = synth[0]
+    joints = torch.as_tensor(generate_motion("walk", rng=np.random.default_rng(3), num_frames=96).joints,
+                             dtype=torch.float64)
+    y = project(joints, torch.tensor(2.0, dtype=torch.float64), torch.tensor(150.0, dtype=torch.float64),
+                torch.tensor([320.0, 240.0], dtype=torch.float64))
+    y[30:50, 4:9] = float("nan")  # one part with missing points, one without
+    one, two = (reconstruct(y, prior, config=ReconstructConfig(workers=w)) for w in (1, 2))
+    assert len(one.window_starts) >= 16  # two parts of at least MIN_WINDOWS_PER_WORKER
+    torch.testing.assert_close(two.joints3d, one.joints3d, rtol=0, atol=1e-5)
+    torch.testing.assert_close(two.theta, one.theta, rtol=0, atol=1e-9)
+    assert torch.equal(two.component, one.component)
+    assert abs(two.log_posterior - one.log_posterior) < 1e-6 * abs(one.log_posterior)
+    with pytest.raises(MotionPriorError, match="workers"):
+        ReconstructConfig(workers=-1)
