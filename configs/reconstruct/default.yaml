@@ -18,6 +18,7 @@ exact_screen_missing: true  # that screen for windows with missing points too (f
 exact_components: 2   # components given the full exact_dim solve after that screen
 exact_hypothesis_gap: 50.0  # nats: hypotheses this far behind their window's best keep the screen's solution (0: all solved in full)
 iter_screen_dim: 30   # > 0: the exact_iters E-steps solve in full only the best component in this many directions
+iter_dim: 90          # > 0: the exact_iters E-steps in this many directions instead of exact_dim
 refine_steps: 0       # autograd steps on the full eq. (2) objective after EM
 refine_lr: 0.01
 closed_form: true     # false = autograd-only MAP (ablation; needs refine_steps > 0)

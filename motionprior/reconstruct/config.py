@@ -70,6 +70,15 @@ class ReconstructConfig:
         iter_screen_dim: when > 0, the ``exact_iters`` E-steps (they only update the camera and
             the inlier weights) rank the ``top_components`` in this many leading directions and
             solve only the best in full; the final E-step is not affected.
+        iter_dim: when > 0 (and below ``exact_dim``), the ``exact_iters`` E-steps work in this many
+            leading directions instead of ``exact_dim`` (their image terms and their one solve
+            per hypothesis); the final E-step is not affected. 90 against 150 (0), P-MPJPE /
+            flips: held-out CMU, 8 motions, a-e 41.5 / 47.2 / 47.1 / 44.6 / 49.6 mm against
+            41.8 / 47.7 / 47.5 / 44.9 / 50.1, flips 0.7 / 0.6 / 0.9 / 2.4 / 1.7 % against 0.2 /
+            0.6 / 0.9 / 1.9 / 1.7; 15 motions 47.4 / 49.0 / 53.7 / 50.1 / 53.9 against 48.7 /
+            49.5 / 54.1 / 50.9 / 54.7 mm (d's flips 3.9 against 3.7 %); cross-rig 57.0 / 56.2 /
+            55.9 / 54.1 / 67.5 against 57.1 / 56.4 / 56.1 / 53.5 / 67.6 mm, flips 0.7 / 0.3 /
+            0.2 / 2.2 / 1.0 against 0.7 / 0.4 / 0.8 / 2.7 / 0.2 %. About 1.1x faster.
         refine_steps: autograd (Adam) steps on the full objective, batched over snippets.
         refine_lr: step size of that refinement.
         closed_form: use the closed-form E/M step; ``False`` is autograd-only MAP (ablation).
@@ -142,6 +151,7 @@ class ReconstructConfig:
     exact_components: int = 2
     exact_hypothesis_gap: float = 50.0
     iter_screen_dim: int = 30
+    iter_dim: int = 90
     refine_steps: int = 0
     refine_lr: float = 0.01
     closed_form: bool = True
@@ -199,6 +209,7 @@ class ReconstructConfig:
             (self.exact_screen_dim >= 0, f"exact_screen_dim must be >= 0 (0 = off); got {self.exact_screen_dim!r}"),
             (self.exact_hypothesis_gap >= 0, f"exact_hypothesis_gap must be >= 0 (0 = off); got {self.exact_hypothesis_gap!r}"),
             (self.exact_components >= 1, f"exact_components must be >= 1; got {self.exact_components!r}"),
+            (self.iter_dim >= 0, f"iter_dim must be >= 0 (0 = exact_dim); got {self.iter_dim!r}"),
             (self.iter_screen_dim >= 0, f"iter_screen_dim must be >= 0 (0 = off); got {self.iter_screen_dim!r}"),
             (self.contact_smooth > 0 and self.slide_smooth >= 0,
              f"contact_smooth must be > 0 and slide_smooth >= 0 seconds; got {self.contact_smooth!r}, "

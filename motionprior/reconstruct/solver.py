@@ -256,7 +256,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     mom = PriorMoments.from_tensors(pt) if mom is None else mom
     parts = window_parts(y.shape[0], cfg.workers, y.device)
     if len(parts) > 1:  # the shared caches, filled before the threads read them
-        for dim in (cfg.exact_screen_dim, cfg.iter_screen_dim):
+        for dim in (cfg.exact_screen_dim, cfg.iter_screen_dim, cfg.iter_dim):
             if 0 < dim < st.E.shape[-1]:
                 st.leading(pt, dim)
         mom.leading_basis(cfg.screen_rank)
@@ -327,13 +327,16 @@ def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_pr
     fewer = lambda dim: st.leading(pt, dim) if 0 < dim < st.E.shape[-1] else None
     screen = fewer(cfg.exact_screen_dim)
     # exact EM: the dense-covariance E-step, then the camera and the weights again; these steps
-    # only move the camera, so one component each, the best in fewer directions, is solved in full
-    iter_screen, iter_keep = fewer(cfg.iter_screen_dim), 1
+    # only move the camera, so they work in iter_dim directions, and one component each, the best
+    # in fewer directions, is solved in them
+    iter_st = fewer(cfg.iter_dim) or st
+    narrower = lambda sub: sub if sub is not None and sub.E.shape[-1] < iter_st.E.shape[-1] else None
+    iter_screen, iter_keep = narrower(fewer(cfg.iter_screen_dim)), 1
     if iter_screen is None:
-        iter_screen, iter_keep = screen, None
+        iter_screen, iter_keep = narrower(screen), None
     for _ in range(cfg.exact_iters):
-        _, _, x, _ = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=iter_screen,
-                         keep=iter_keep)
+        _, _, x, _ = _exact(pt, iter_st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=iter_screen,
+                            keep=iter_keep)
         theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
         if cfg.robust:

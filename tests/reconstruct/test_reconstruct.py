@@ -160,12 +160,15 @@ def test_the_fast_preset_solves_fewer_hypotheses_and_components_and_still_lifts(
     default = reconstruct(y, prior, config=default_cfg)
     full, screen = default_cfg.exact_dim, default_cfg.exact_screen_dim
     # the default ranks all 8 in the screen's directions, then solves the best 2 in full (not
-    # for the hypotheses far behind their window's best)
-    assert {c for d, c, _ in calls if d == screen} == {8} and rows(screen, 8) > rows(full, 2) > 0
+    # for the hypotheses far behind their window's best); its camera-update step solves one per
+    # hypothesis in iter_dim directions, here the screen's
+    assert default_cfg.iter_dim == screen
+    assert {c for d, c, _ in calls if d == screen} == {8, 1} and rows(screen, 8) > rows(full, 2) > 0
     windows = rows(screen, 8) // 5
+    assert rows(screen, 1) == 5 * windows
     calls.clear()
     fast = reconstruct(y, prior, config=ReconstructConfig.fast(ground_contact=False))
-    assert not any(d == screen for d, _, _ in calls)  # its 3 components are all solved in full
+    assert {c for d, c, _ in calls if d == screen} == {1}  # no ranking: its 3 components are solved in full
     assert rows(full, 3) == 3 * windows  # 3 hypotheses per window instead of 5
     flat = torch.cat([true_cam[..., :2], torch.zeros_like(true_cam[..., :1])], -1)
     assert float(p_mpjpe(fast.joints3d.double(), true_cam)) < 0.6 * float(p_mpjpe(flat, true_cam))
@@ -698,3 +701,25 @@ def test_a_nearly_rejected_point_scores_like_a_rejected_one(synth):
         raw.append(float(lp))
     assert raw[0] - raw[1] > 15                                    # log(1e9): the raw evidence jumps
     assert abs(scores[0] - scores[1]) < 1e-3 and abs(scores[0] - scores[2]) < 1e-2
+
+
+def test_the_camera_update_step_screens_only_in_fewer_directions_than_its_own(synth, walk, monkeypatch):
+    import importlib
+
+    solver = importlib.import_module("motionprior.reconstruct.solver")
+    prior, _, _ = synth
+    y, _ = walk
+    calls = []
+    real = solver.component_posteriors
+
+    def spy(st, terms, comps, *args, **kw):
+        calls.append((st.E.shape[-1], comps.shape[1]))
+        return real(st, terms, comps, *args, **kw)
+
+    monkeypatch.setattr(solver, "component_posteriors", spy)
+    # iter_dim below both screens: its E-step solves all 8 components in its own 20 directions
+    res = reconstruct(y, prior, config=ReconstructConfig(ground_contact=False, iter_dim=20, iter_screen_dim=30))
+    assert {c for d, c in calls if d == 20} == {8} and not any(d == 30 for d, _ in calls)
+    assert torch.isfinite(res.joints3d).all()
+    with pytest.raises(MotionPriorError, match="iter_dim"):
+        ReconstructConfig(iter_dim=-1)
