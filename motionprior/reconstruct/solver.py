@@ -52,8 +52,9 @@ class Hypotheses:
 
 
 #: Batch elements whose :class:`~motionprior.reconstruct.exact.ImageTerms` are computed at once
-#: (their ``(n, d, d)`` image moments are a few MB; per-call overheads dominate small batches).
-_TERMS_BATCH = 64
+#: (their ``(n, d, d)`` image moments are a few MB; per-call overheads dominate small batches,
+#: the more so with two threads taking turns at the GIL).
+_TERMS_BATCH = 128
 
 
 def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, keep=None, ranked=None, group=1):
@@ -73,8 +74,9 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
     the difference the full solve made to the group's best element (so they stay comparable).
 
     The image terms are computed for about :data:`_TERMS_BATCH` elements at a time (whole
-    groups), the component solves per ``chunk`` (small chunks keep the ``(chunk, C, d, d)``
-    precisions in cache: the solve is memory-bound).
+    groups), the component solves per ``chunk`` elements (the rankings per ``4 * chunk``): the
+    ``(chunk, C, d, d)`` precisions stay a few MB, and the calls few. With two threads, 8
+    against 4 is about 1.1x faster on the benchmark's clean walk (five alternated runs each).
 
     Returns ``(comps (B, C), log_post (B, C), snippet (B, P, 3), approximate (B,))``;
     ``log_post`` is ``-inf`` for the components ranked out, ``approximate`` marks the elements
@@ -224,7 +226,7 @@ def _distinct_best(theta: torch.Tensor, score: torch.Tensor, keep: int, min_gap:
 
 
 def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
-                   cfg: ReconstructConfig, chunk: int = 4, mom: PriorMoments | None = None,
+                   cfg: ReconstructConfig, chunk: int = 8, mom: PriorMoments | None = None,
                    st: SubspaceTensors | None = None, weights0: torch.Tensor | None = None,
                    outlier_prior: torch.Tensor | None = None) -> Hypotheses:
     """MAP snippets with their cameras for every window.
