@@ -4,7 +4,8 @@
 
 Without ``--prior`` a prior (K = 32) is fitted on the built-in synthetic motions first. The
 sequence is a held-out synthetic walk rendered at a random yaw; rows: clean 2D and 20 % of the
-points missing in runs (default settings, then the ``fast`` preset, ``ReconstructConfig.fast()``), then
+points missing in runs (default settings, then the ``fast`` preset, ``ReconstructConfig.fast()``,
+then the default on one thread, ``workers=1``), then
 the seconds per stage of one call (clean and missing), then the scaling with T and with the number
 of components, then the per-snippet solver against the autograd-only MAP (``--autograd-steps``) on one objective: eq. (2)
 (robust log-likelihood plus the mixture's log-density) at each window's best snippet, summed.
@@ -58,7 +59,9 @@ def main() -> None:
     walk = generate_motion("walk", rng=rng, num_frames=args.frames)
     print(f"prior: {prior}; threads: {torch.get_num_threads()}")
     print(f"{'case':<34}{'T':>6}{'K':>4}{'seconds':>9}{'frames/s':>10}{'P-MPJPE mm':>12}")
-    for preset, config in (("", ReconstructConfig()), (", fast", ReconstructConfig.fast())):
+    presets = (("", ReconstructConfig()), (", fast", ReconstructConfig.fast()),
+               (", workers=1", ReconstructConfig(workers=1)))
+    for preset, config in presets:
         for variant in ("a_clean", "c_missing20"):
             case = render_case(walk, variant, np.random.default_rng(1))
             sec, res = _time(case.points2d, prior, config=config)
@@ -92,16 +95,18 @@ STAGES = (
 
 
 def stage_breakdown(points, prior, label: str) -> None:
-    """Seconds per stage of one ``reconstruct`` call, from cProfile (which adds a few per cent)."""
-    reconstruct(points, prior)  # warm the cached prior tensors
+    """Seconds per stage of one ``reconstruct`` call on one thread (``workers=1``: cProfile sees
+    only its own thread), from cProfile (which adds a few per cent)."""
+    one = ReconstructConfig(workers=1)
+    reconstruct(points, prior, config=one)  # warm the cached prior tensors
     prof = cProfile.Profile()
     prof.enable()
-    reconstruct(points, prior)
+    reconstruct(points, prior, config=one)
     prof.disable()
     stats = pstats.Stats(prof).stats
     cum = lambda file, fn: sum(v[3] for k, v in stats.items() if k[0].endswith(file) and k[2] == fn)
     total = cum("api.py", "reconstruct")
-    print(f"\nstages of one call, {label} ({points.shape[0]} frames, under cProfile: {total:.2f} s)")
+    print(f"\nstages of one call on one thread, {label} ({points.shape[0]} frames, under cProfile: {total:.2f} s)")
     rest = total
     for name, file, fn in STAGES:
         sec = cum(file, fn)
