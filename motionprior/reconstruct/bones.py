@@ -11,6 +11,7 @@ Shapes: ``T`` frames, ``J = 20`` joints; bone ``(c, p)`` of :data:`~motionprior.
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 
 from ..skeleton import BONES
@@ -52,16 +53,19 @@ def fix_bone_lengths(joints: torch.Tensor, variance: torch.Tensor | None = None,
         >>> bool(((y[:, c] - y[:, p]).norm(dim=-1).std(0) < 1e-3).all())
         True
     """
-    x = joints.clone()
-    L = sequence_bone_lengths(x) if lengths is None else lengths.to(x.dtype)
-    v = torch.ones(x.shape[:2], dtype=x.dtype) if variance is None else variance.to(x.dtype).clamp_min(1e-12)
-    c_idx, p_idx = torch.tensor(BONES).T
+    # numpy: the sweeps are ~1,200 small operations on (T, 3) slices, where torch's per-call
+    # cost would be most of the time
+    x = joints.detach().cpu().numpy().astype(np.float64, copy=True)
+    L = (sequence_bone_lengths(joints) if lengths is None else lengths).detach().cpu().numpy().astype(np.float64)
+    v = (np.ones(x.shape[:2]) if variance is None
+         else np.maximum(variance.detach().cpu().numpy().astype(np.float64), 1e-12))
+    c_idx, p_idx = np.array(BONES).T
     share = (v[:, c_idx] / (v[:, c_idx] + v[:, p_idx]))[..., None]   # (T, bones, 1): the child's part
     for _ in range(sweeps):
         for b, (c, p) in enumerate(BONES):
             d = x[:, c] - x[:, p]                                    # (T, 3)
-            n = d.norm(dim=-1, keepdim=True)
-            corr = torch.where(n > 0, (1.0 - L[b] / n.clamp_min(1e-12)) * d, torch.zeros_like(d))
+            n = np.sqrt((d * d).sum(-1, keepdims=True))
+            corr = np.where(n > 0, (1.0 - L[b] / np.maximum(n, 1e-12)) * d, 0.0)
             x[:, c] -= share[:, b] * corr
             x[:, p] += (1.0 - share[:, b]) * corr
-    return x
+    return torch.from_numpy(x).to(dtype=joints.dtype, device=joints.device)

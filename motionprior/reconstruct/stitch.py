@@ -127,18 +127,13 @@ def blend(values: torch.Tensor, starts: torch.Tensor, num_frames: int, var: torc
     """
     N, L = values.shape[:2]
     w = window_weights(L, values.dtype)
-    total = torch.zeros(num_frames, *values.shape[2:], dtype=values.dtype)
-    wsum = torch.zeros(num_frames, dtype=values.dtype)
-    for n in range(N):
-        s = int(starts[n])
-        total[s : s + L] += w.view(L, *[1] * (values.dim() - 2)) * values[n]
-        wsum[s : s + L] += w
+    frames = (starts.to(torch.long)[:, None] + torch.arange(L)).flatten()     # (N L,)
+    wb = w.view(1, L, *[1] * (values.dim() - 2))
+    total = values.new_zeros(num_frames, *values.shape[2:]).index_add_(0, frames, (wb * values).flatten(0, 1))
+    wsum = values.new_zeros(num_frames).index_add_(0, frames, w.repeat(N))
     mean = total / wsum.view(-1, *[1] * (values.dim() - 2))
     if var is None:
         return mean, None
-    acc = torch.zeros(num_frames, var.shape[-1], dtype=values.dtype)
-    for n in range(N):
-        s = int(starts[n])
-        spread = ((values[n] - mean[s : s + L]) ** 2).sum(-1) / 3.0
-        acc[s : s + L] += w[:, None] * (var[n] + spread)
+    spread = ((values - mean[frames].view_as(values)) ** 2).sum(-1) / 3.0          # (N, L, J)
+    acc = values.new_zeros(num_frames, var.shape[-1]).index_add_(0, frames, (w[:, None] * (var + spread)).flatten(0, 1))
     return mean, acc / wsum[:, None]
