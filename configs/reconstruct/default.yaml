@@ -17,6 +17,7 @@ exact_screen_dim: 90  # > 0: rank the top components by an exact E-step in this 
 exact_screen_missing: true  # that screen for windows with missing points too (false: all their components in full)
 exact_components: 2   # components given the full exact_dim solve after that screen
 exact_hypothesis_gap: 50.0  # nats: hypotheses this far behind their window's best keep the screen's solution (0: all solved in full)
+exact_prune_gap: 300.0  # nats: hypotheses this far behind after the camera update skip the final E-step (0: off)
 iter_screen_dim: 30   # > 0: the exact_iters E-steps solve in full only the best component in this many directions
 iter_dim: 90          # > 0: the exact_iters E-steps in this many directions instead of exact_dim
 refine_steps: 0       # autograd steps on the full eq. (2) objective after EM

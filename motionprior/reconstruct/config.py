@@ -67,6 +67,17 @@ class ReconstructConfig:
             15 held-out CMU motions a-e 49.2 / 49.5 / 54.2 / 50.6 / 55.3 -> 48.7 / 49.5 / 54.2 /
             50.9 / 55.3 mm, on 8 cross-rig ones 63.1 / 69.2 / 67.2 / 65.1 / 77.1 -> 63.4 / 68.3 /
             67.2 / 63.2 / 77.1 mm; clean 2D about 1.15x faster.
+        exact_prune_gap: nats; with ``exact_iters``, a hypothesis whose eq. (2) objective after
+            the camera update (its snippet, at its new camera) is more than this behind the best of
+            its window skips the final E-step: it keeps the camera update's solution, its score
+            shifted by what the final step changed at that best, and is solved in full only if
+            stitching keeps it (0: every hypothesis gets the final E-step). Eq. (2) itself, not
+            the EM's score, which moves with the inlier weights the update changes. At 300,
+            about a third of the hypotheses skip it: held-out CMU (8 and 15 motions) the same to
+            0.1 mm and 0.1 % flips on every variant but 15-motion a (47.5 against 47.4 mm) and d
+            (49.9 against 50.1); cross-rig a-d within 0.2 mm, e 68.0 against 67.5 mm (flips 1.6
+            against 1.0 %); the benchmark walk about 1.15x faster. 200: the walk with missing
+            points 0.8 mm worse; 500: about 1.08x.
         iter_screen_dim: when > 0, the ``exact_iters`` E-steps (they only update the camera and
             the inlier weights) rank the ``top_components`` in this many leading directions and
             solve only the best in full; the final E-step is not affected.
@@ -150,6 +161,7 @@ class ReconstructConfig:
     exact_screen_missing: bool = True
     exact_components: int = 2
     exact_hypothesis_gap: float = 50.0
+    exact_prune_gap: float = 300.0
     iter_screen_dim: int = 30
     iter_dim: int = 90
     refine_steps: int = 0
@@ -207,6 +219,7 @@ class ReconstructConfig:
             (self.exact_iters >= 0, f"exact_iters must be >= 0; got {self.exact_iters!r}"),
             (self.exact_dim >= 1, f"exact_dim must be >= 1; got {self.exact_dim!r}"),
             (self.exact_screen_dim >= 0, f"exact_screen_dim must be >= 0 (0 = off); got {self.exact_screen_dim!r}"),
+            (self.exact_prune_gap >= 0, f"exact_prune_gap must be >= 0 (0 = off); got {self.exact_prune_gap!r}"),
             (self.exact_hypothesis_gap >= 0, f"exact_hypothesis_gap must be >= 0 (0 = off); got {self.exact_hypothesis_gap!r}"),
             (self.exact_components >= 1, f"exact_components must be >= 1; got {self.exact_components!r}"),
             (self.iter_dim >= 0, f"iter_dim must be >= 0 (0 = exact_dim); got {self.iter_dim!r}"),

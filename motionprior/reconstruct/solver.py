@@ -57,7 +57,8 @@ class Hypotheses:
 _TERMS_BATCH = 128
 
 
-def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, keep=None, ranked=None, group=1):
+def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, keep=None, ranked=None, group=1,
+           skip=None):
     """The exact E-step (:func:`~motionprior.reconstruct.exact.exact_posteriors`) in chunks;
     keeps each element's best component.
 
@@ -78,6 +79,9 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
     ``(chunk, C, d, d)`` precisions stay a few MB, and the calls few. With two threads, 8
     against 4 is about 1.1x faster on the benchmark's clean walk (five alternated runs each).
 
+    Elements ``skip`` (``(B,)`` bool) are not solved: their rows of the results are left unset
+    for the caller to fill.
+
     Returns ``(comps (B, C), log_post (B, C), snippet (B, P, 3), approximate (B,))``;
     ``log_post`` is ``-inf`` for the components ranked out, ``approximate`` marks the elements
     that kept their ranking solve.
@@ -92,14 +96,18 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
     snip = torch.empty(B, *pt.means.shape[1:], dtype=pt.means.dtype)
     approx = torch.zeros(B, dtype=torch.bool)
     for outer in chunks(B, max(1, _TERMS_BATCH // group) * group):
-        terms = image_terms(pt, st, y[outer], w[outer], theta[outer], scale[outer], offset[outer], cfg.pitch,
-                            cfg.roll)
-        cand = comps[outer]
+        live = torch.arange(outer.start, outer.stop)  # this batch's elements to solve
+        if skip is not None:
+            live = live[~skip[outer]]
+            if len(live) == 0:
+                continue
+        terms = image_terms(pt, st, y[live], w[live], theta[live], scale[live], offset[live], cfg.pitch, cfg.roll)
+        cand = comps[live]
         n = cand.shape[0]
         groups = []  # (rows of this batch, their terms, positions in their component lists to solve)
         kept_back = None  # (rows that keep their ranking solve, their group's best row, its ranking score)
         for on in (True, False):
-            rows = (ranked[outer] == on).nonzero().flatten()
+            rows = (ranked[live] == on).nonzero().flatten()
             if len(rows) == 0:
                 continue
             sub = terms if len(rows) == n else terms[rows]  # indexing copies the (n, d, d) terms
@@ -109,17 +117,17 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
                 lp_few = torch.cat([p.log_evidence for p in posts]) + pt.log_weights[cand[rows]]
                 pos = lp_few.topk(keep, dim=1).indices
                 top, best = lp_few.max(1)
-                lead = _group_best(top, outer.start + rows, group)
+                lead = _group_best(top, live[rows], group)
                 gap = cfg.exact_hypothesis_gap
                 behind = top < top[lead] - gap if gap > 0 and group > 1 else torch.zeros_like(top, dtype=torch.bool)
                 if bool(behind.any()):
                     coeff = torch.cat([p.coeff for p in posts])
                     a, f = behind.nonzero().flatten(), (~behind).nonzero().flatten()
-                    r = outer.start + rows[a]
+                    r = live[rows[a]]
                     approx[r] = True
                     lp[r[:, None], pos[a]] = lp_few[a[:, None], pos[a]]
                     snip[r] = subspace_snippets(pt, screen, cand[rows[a], best[a]], coeff[a, best[a]])
-                    kept_back = (r, outer.start + rows[lead[a]], top[lead[a]])
+                    kept_back = (r, live[rows[lead[a]]], top[lead[a]])
                     rows, sub, pos = rows[f], sub[f], pos[f]
                 groups.append((rows, sub, pos))
             else:
@@ -127,7 +135,7 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
         for rows, sub, pos in groups:
             js = cand[rows].gather(1, pos)
             for inner in chunks(len(rows), chunk):
-                r, j = outer.start + rows[inner], js[inner]
+                r, j = live[rows[inner]], js[inner]
                 post = component_posteriors(st, sub[inner], j, cfg.sigma)
                 log_post = pt.log_weights[j] + post.log_evidence
                 best = log_post.argmax(1)
@@ -336,19 +344,35 @@ def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_pr
     iter_screen, iter_keep = narrower(fewer(cfg.iter_screen_dim)), 1
     if iter_screen is None:
         iter_screen, iter_keep = narrower(screen), None
+    lp_iter = score_iter = None
     for _ in range(cfg.exact_iters):
-        _, _, x, _ = _exact(pt, iter_st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=iter_screen,
-                            keep=iter_keep)
+        _, lp_iter, x, _ = _exact(pt, iter_st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=iter_screen,
+                                  keep=iter_keep)
         theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll)
         half *= 0.6
         if cfg.robust:
             w = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, rate=rate)[1]
+        if cfg.exact_prune_gap > 0:  # eq. (2) itself: the EM's scores move with the inlier weights
+            with torch.no_grad():
+                score_iter = objective(prior, x, yb, mb, theta, scale, offset, cfg, out_std, rate)
+            x_iter = x
+    prune, leader = None, None
+    if score_iter is not None and H > 1:  # far behind in the camera update: kept out of the final E-step
+        best_iter = score_iter.view(N, H).max(1)
+        leader = (torch.arange(N) * H + best_iter.indices).repeat_interleave(H)
+        prune = score_iter < best_iter.values.repeat_interleave(H) - cfg.exact_prune_gap
+        prune = prune if bool(prune.any()) else None
     comps, log_post, x, approx = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=screen,
-                                ranked=None if cfg.exact_screen_missing else mb.all(1), group=H)
+                                        ranked=None if cfg.exact_screen_missing else mb.all(1), group=H, skip=prune)
+    if prune is not None:  # they keep the camera update's solve, and are solved in full if stitching keeps one
+        log_post[prune], x[prune], approx[prune] = lp_iter[prune], x_iter[prune], True
     best = log_post.argmax(1)
     comp = comps[ar, best]
     resid = yb - project(x, theta, scale, offset, cfg.pitch, cfg.roll)
     obj = em_score(log_post[ar, best], w, mb, resid, cfg, out_std, rate)
+    if prune is not None:  # on the final step's scale: what it changed at the window's leader
+        ref = leader[prune]
+        obj[prune] = score_iter[prune] + (obj[ref] - score_iter[ref])
     full_resp = torch.zeros(N * H, K, dtype=dt)
     full_resp.scatter_(1, comps, torch.softmax(log_post, 1))
     inlier = w

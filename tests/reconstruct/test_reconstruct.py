@@ -156,7 +156,7 @@ def test_the_fast_preset_solves_fewer_hypotheses_and_components_and_still_lifts(
         return sum(r for d, c, r in calls if (d, c) == (dim, width))
 
     monkeypatch.setattr(solver, "component_posteriors", spy)
-    default_cfg = ReconstructConfig(ground_contact=False)
+    default_cfg = ReconstructConfig(ground_contact=False, exact_prune_gap=0.0)  # every hypothesis to the last E-step
     default = reconstruct(y, prior, config=default_cfg)
     full, screen = default_cfg.exact_dim, default_cfg.exact_screen_dim
     # the default ranks all 8 in the screen's directions, then solves the best 2 in full (not
@@ -167,7 +167,7 @@ def test_the_fast_preset_solves_fewer_hypotheses_and_components_and_still_lifts(
     windows = rows(screen, 8) // 5
     assert rows(screen, 1) == 5 * windows
     calls.clear()
-    fast = reconstruct(y, prior, config=ReconstructConfig.fast(ground_contact=False))
+    fast = reconstruct(y, prior, config=ReconstructConfig.fast(ground_contact=False, exact_prune_gap=0.0))
     assert {c for d, c, _ in calls if d == screen} == {1}  # no ranking: its 3 components are solved in full
     assert rows(full, 3) == 3 * windows  # 3 hypotheses per window instead of 5
     flat = torch.cat([true_cam[..., :2], torch.zeros_like(true_cam[..., :1])], -1)
@@ -192,7 +192,7 @@ def test_windows_with_missing_points_are_screened_or_solved_in_full(synth, walk,
         return real(st, terms, comps, *args, **kw)
 
     monkeypatch.setattr(solver, "component_posteriors", spy)
-    cfg = ReconstructConfig(ground_contact=False, exact_screen_missing=screen_missing)
+    cfg = ReconstructConfig(ground_contact=False, exact_screen_missing=screen_missing, exact_prune_gap=0.0)
     reconstruct(y, prior, config=cfg)
     rows = lambda dim, width: sum(r for d, c, r in calls if (d, c) == (dim, width))
     # without the screen for them, the 3 windows with a missing point solve all 8 in full
@@ -624,7 +624,7 @@ def test_hypotheses_far_behind_their_window_keep_the_ranking_solve(synth):
 
     mask = torch.ones(2, 220, dtype=torch.bool)
     yw = y[[0, 2]]
-    cfg = lambda gap: ReconstructConfig(exact_dim=60, exact_screen_dim=12, exact_hypothesis_gap=gap)
+    cfg = lambda gap: ReconstructConfig(exact_dim=60, exact_screen_dim=12, exact_hypothesis_gap=gap, exact_prune_gap=0.0)
     hyp_all, hyp = (solve_snippets(prior, pt, yw, mask, cfg(gap), st=st) for gap in (0.0, 5.0))
     assert not hyp_all.approximate.any() and hyp.approximate.any()
     n, h = hyp.approximate.nonzero()[0].tolist()

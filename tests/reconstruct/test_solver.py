@@ -69,3 +69,51 @@ def test_threads_give_the_serial_solution(synth):
     assert abs(two.log_posterior - one.log_posterior) < 1e-6 * abs(one.log_posterior)
     with pytest.raises(MotionPriorError, match="workers"):
         ReconstructConfig(workers=-1)
+
+
+def test_hypotheses_far_behind_after_the_camera_update_skip_the_final_e_step(synth, monkeypatch):
+    import importlib
+
+    import numpy as np
+
+    from motionprior.camera import project
+    from motionprior.errors import MotionPriorError
+    from motionprior.reconstruct import ReconstructConfig
+    from motionprior.reconstruct.api import cut_windows
+    from motionprior.reconstruct.posterior import prior_tensors
+    from motionprior.synth import generate_motion
+
+    solver = importlib.import_module("motionprior.reconstruct.solver")
+    prior = synth[0]
+    joints = torch.as_tensor(generate_motion("walk", rng=np.random.default_rng(5), num_frames=40).joints,
+                             dtype=torch.float64)
+    pts = project(joints, torch.tensor(0.9, dtype=torch.float64), torch.tensor(150.0, dtype=torch.float64),
+                  torch.tensor([320.0, 240.0], dtype=torch.float64))
+    _, y, mask = cut_windows(pts, torch.isfinite(pts).all(-1), 11, 5)
+    skips = []
+    real = solver._exact
+
+    def spy(*args, **kw):
+        if kw.get("group", 1) > 1:  # the final E-step
+            skips.append(kw.get("skip"))
+        return real(*args, **kw)
+
+    monkeypatch.setattr(solver, "_exact", spy)
+    cfg = lambda gap: ReconstructConfig(exact_prune_gap=gap, workers=1)
+    pt, mom, st = prior_tensors(prior, cfg(0.0).exact_dim)
+    off = solver.solve_snippets(prior, pt, y, mask, cfg(0.0), mom=mom, st=st)
+    assert skips[-1] is None
+    # a gap of almost 0: only each window's best after the camera update gets the final E-step
+    tight = solver.solve_snippets(prior, pt, y, mask, cfg(1e-6), mom=mom, st=st)
+    N, H = y.shape[0], cfg(0.0).keep_hypotheses
+    assert int(skips[-1].sum()) == N * (H - 1)
+    # the others keep the camera update's solution (solved in full only if stitching keeps one)
+    # and rank below the window's best; only copies of that best are not approximate
+    best = tight.objective.argmax(1)
+    ar = torch.arange(N)
+    assert not tight.approximate[ar, best].any() and tight.approximate.any()
+    assert ((tight.theta == tight.theta[ar, best][:, None]) | tight.approximate).all()
+    assert torch.isfinite(tight.objective).all() and torch.isfinite(tight.snippet).all()
+    assert not off.approximate.all(1).any()
+    with pytest.raises(MotionPriorError, match="exact_prune_gap"):
+        ReconstructConfig(exact_prune_gap=-1.0)
