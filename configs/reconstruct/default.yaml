@@ -34,7 +34,7 @@ ground_contact: true
 fix_sliding: true     # also remove planted feet's sliding in the ground plane
 contact_smooth: 0.05  # s: smoothness time scale of the depth-slip correction
 slide_smooth: 0.05    # s: smoothness time scale of the sliding correction
-contact_speed_smooth: 0.066  # s: smoothing of the feet before the contact detector's speed test
+contact_speed_smooth: 0.1    # s: smoothing of the feet before the contact detector's speed test
 contact_hysteresis: 2.0      # the detector's looser thresholds, x its strict ones, that extend a contact run
 lock_feet: true       # pin planted feet to their contact position (knees re-solved by two-bone IK)
 lock_blend: 3         # frames the foot locking fades in and out over

@@ -117,7 +117,12 @@ class ReconstructConfig:
         contact_speed_smooth: seconds: Gaussian smoothing of the foot trajectories before the
             contact detector's speed test. A lift jitters more than motion capture; smoothing it
             finds more of the true contacts (held-out CMU, 2 px noise + gaps + outliers: recall
-            0.60 -> 0.71 at precision 0.98) without marking moving feet.
+            0.60 -> 0.71 at precision 0.98 with 0.066) without marking moving feet. 0.1 against
+            0.066 (2026-12-22), foot skating as a share of the lift's without ground contact:
+            across rigs (daz held out) a-e 0.16 / 0.08 / 0.30 / 0.12 / 0.45x against 0.16 /
+            0.07 / 0.34 / 0.14 / 0.51x, with the iclone rig held out 0.08 / 0.12 / 0.16 / 0.04 /
+            0.27x against 0.09 / 0.08 / 0.19 / 0.03 / 0.35x, held-out CMU 0.04 / 0.03 / 0.06 /
+            0.03 / 0.07x against 0.01 / 0.01 / 0.03 / 0.01 / 0.05x; P-MPJPE within 0.1 mm.
         contact_hysteresis: the contact detector's looser thresholds are this factor times its
             strict ones (0.2 m/s, 3 cm); a contact run holding one strict frame extends through
             the looser ones. A lift's planted feet jitter more than mocap's: across rigs with
@@ -178,7 +183,7 @@ class ReconstructConfig:
     fix_sliding: bool = True
     contact_smooth: float = 0.05
     slide_smooth: float = 0.05
-    contact_speed_smooth: float = 0.066
+    contact_speed_smooth: float = 0.1
     contact_hysteresis: float = 2.0
     lock_feet: bool = True
     lock_blend: int = 3
