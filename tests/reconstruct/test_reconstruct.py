@@ -113,12 +113,11 @@ def test_reconstruct_beats_flat_without_flips(synth, walk):
     torch.testing.assert_close(res.responsibilities.sum(1), torch.ones(len(res.theta), dtype=F64))
 
 
-def test_iter_screen_solves_one_component_in_full_and_changes_little(synth, walk, monkeypatch):
+def _spy_solves(monkeypatch) -> list:
+    """Record ``(directions, components)`` of every batched component solve of the solver."""
     import importlib
 
     solver = importlib.import_module("motionprior.reconstruct.solver")
-    prior, _, _ = synth
-    y, true_cam = walk
     calls = []
     real = solver.component_posteriors
 
@@ -127,6 +126,13 @@ def test_iter_screen_solves_one_component_in_full_and_changes_little(synth, walk
         return real(st, terms, comps, *args, **kw)
 
     monkeypatch.setattr(solver, "component_posteriors", spy)
+    return calls
+
+
+def test_iter_screen_solves_one_component_in_full_and_changes_little(synth, walk, monkeypatch):
+    prior, _, _ = synth
+    y, true_cam = walk
+    calls = _spy_solves(monkeypatch)
     opts = dict(ground_contact=False, exact_dim=60, top_components=4, exact_iters=1)
     screened = reconstruct(y, prior, iter_screen_dim=12, **opts)
     first = {c for c in calls}
@@ -704,19 +710,9 @@ def test_a_nearly_rejected_point_scores_like_a_rejected_one(synth):
 
 
 def test_the_camera_update_step_screens_only_in_fewer_directions_than_its_own(synth, walk, monkeypatch):
-    import importlib
-
-    solver = importlib.import_module("motionprior.reconstruct.solver")
     prior, _, _ = synth
     y, _ = walk
-    calls = []
-    real = solver.component_posteriors
-
-    def spy(st, terms, comps, *args, **kw):
-        calls.append((st.E.shape[-1], comps.shape[1]))
-        return real(st, terms, comps, *args, **kw)
-
-    monkeypatch.setattr(solver, "component_posteriors", spy)
+    calls = _spy_solves(monkeypatch)
     # iter_dim below both screens: its E-step solves all 8 components in its own 20 directions
     res = reconstruct(y, prior, config=ReconstructConfig(ground_contact=False, iter_dim=20, iter_screen_dim=30))
     assert {c for d, c in calls if d == 20} == {8} and not any(d == 30 for d, _ in calls)
