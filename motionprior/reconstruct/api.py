@@ -197,22 +197,20 @@ def _lift(pts: torch.Tensor, mask: torch.Tensor, conf: torch.Tensor | None, prio
     path = choose_hypotheses(hyp.objective, transition_costs(cam, starts, cfg.flip_weight))
     # one metric scale for the sequence (a body does not change size): each window keeps its
     # image, its snippet is resized by s_n / s_ref
-    s_n = hyp.scale[ar, path]
+    comp, w_path, th_path, s_n, off_path = (t[ar, path] for t in (hyp.component, hyp.inlier, hyp.theta,
+                                                                 hyp.scale, hyp.offset))
     s_ref = s_n.median()
     kept = resolve_snippets(pt, st, hyp, path, y, cfg).reshape(N, L, NUM_JOINTS, 3)
-    chosen = camera_points(kept, hyp.theta[ar, path], s_n, hyp.offset[ar, path], cfg.pitch, cfg.roll,
-                           at_scale=s_ref)
+    chosen = camera_points(kept, th_path, s_n, off_path, cfg.pitch, cfg.roll, at_scale=s_ref)
     z = align_depths(chosen, starts, cfg.align_depth)
     chosen = chosen.clone()
     chosen[..., 2] += z[:, None, None]
-    comp, w_path, th_path, sc_path, off_path = (t[ar, path] for t in (hyp.component, hyp.inlier, hyp.theta,
-                                                                     hyp.scale, hyp.offset))
-    var = torch.cat(map_parts(lambda p: chosen_point_variance(pt, st, comp[p], w_path[p], th_path[p], sc_path[p],
+    var = torch.cat(map_parts(lambda p: chosen_point_variance(pt, st, comp[p], w_path[p], th_path[p], s_n[p],
                                                               off_path[p], cfg.sigma, cfg.pitch, cfg.roll),
                               window_parts(N, cfg.workers, pts.device))).reshape(N, L, NUM_JOINTS)
     var = var * (s_n / s_ref)[:, None, None] ** 2
     joints, joint_var = blend(chosen, starts, T_pad, var)
-    inlier, _ = blend(hyp.inlier[ar, path].reshape(N, L, NUM_JOINTS), starts, T_pad)
+    inlier, _ = blend(w_path.reshape(N, L, NUM_JOINTS), starts, T_pad)
     joints = joints - torch.tensor([0.0, 0.0, float(joints[:, 0, 2].mean())], dtype=joints.dtype)
     if adapt:
         joints = rescale_bones(joints, factors, ref)
@@ -233,8 +231,8 @@ def _lift(pts: torch.Tensor, mask: torch.Tensor, conf: torch.Tensor | None, prio
     obj = hyp.objective[ar, path]
     return Reconstruction(
         joints3d=joints[:T].float(), joint_std=joint_var[:T].sqrt().float(),
-        theta=hyp.theta[ar, path], scale=torch.full_like(s_n, float(s_ref)), translation=hyp.offset[ar, path],
-        window_starts=starts, component=hyp.component[ar, path],
+        theta=th_path, scale=torch.full_like(s_n, float(s_ref)), translation=off_path,
+        window_starts=starts, component=comp,
         responsibilities=hyp.responsibilities[ar, path], inlier_prob=inlier[:T].float(),
         snippet_log_posterior=obj, log_posterior=float(obj.sum()), contacts=contacts,
         fps=float(prior.layout.fps), config=cfg, bone_factors=factors.float(), detail=detail)

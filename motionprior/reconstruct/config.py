@@ -144,8 +144,8 @@ class ReconstructConfig:
         pitch, roll: known camera tilt, radians.
         workers: threads that solve the windows' snippets in parallel, in contiguous parts (the
             same result as one thread, to float rounding); 0: ``torch.get_num_threads()`` on the
-            CPU (one thread elsewhere). On the 2-core benchmark machine, 2 threads make the
-            per-window solve about 1.5x faster.
+            CPU (one thread elsewhere). On the 2-core benchmark machine, 2 threads make a whole
+            lift 1.1-1.2x faster.
     """
 
     sigma: float = 2.0

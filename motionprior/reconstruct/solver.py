@@ -267,8 +267,7 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     parts = window_parts(y.shape[0], cfg.workers, y.device)
     if len(parts) > 1:  # the shared caches, filled before the threads read them
         for dim in (cfg.exact_screen_dim, cfg.iter_screen_dim, cfg.iter_dim):
-            if 0 < dim < st.E.shape[-1]:
-                st.leading(pt, dim)
+            _fewer(pt, st, dim)
         mom.leading_basis(cfg.screen_rank)
     part = lambda sl: _solve_windows(prior, pt, y[sl], mask[sl], cfg, chunk, mom, st,
                                      None if weights0 is None else weights0[sl],
@@ -277,6 +276,12 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
     if len(done) == 1:
         return done[0]
     return Hypotheses(*(torch.cat([getattr(h, f.name) for h in done]) for f in fields(Hypotheses)))
+
+
+def _fewer(pt, st: SubspaceTensors, dim: int) -> SubspaceTensors | None:
+    """The prior in ``st``'s first ``dim`` directions (cached with ``st``), or ``None`` unless
+    ``0 < dim <`` its own count."""
+    return st.leading(pt, dim) if 0 < dim < st.E.shape[-1] else None
 
 
 def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_prior) -> Hypotheses:
@@ -334,7 +339,7 @@ def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_pr
             ar = torch.arange(N * H)
     cfg = final_cfg
     comps = comps.gather(1, log_post.topk(min(cfg.top_components, comps.shape[1]), dim=1).indices)
-    fewer = lambda dim: st.leading(pt, dim) if 0 < dim < st.E.shape[-1] else None
+    fewer = lambda dim: _fewer(pt, st, dim)
     screen = fewer(cfg.exact_screen_dim)
     # exact EM: the dense-covariance E-step, then the camera and the weights again; these steps
     # only move the camera, so they work in iter_dim directions, and one component each, the best
@@ -344,7 +349,7 @@ def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_pr
     iter_screen, iter_keep = narrower(fewer(cfg.iter_screen_dim)), 1
     if iter_screen is None:
         iter_screen, iter_keep = narrower(screen), None
-    lp_iter = score_iter = None
+    lp_iter = None
     for _ in range(cfg.exact_iters):
         _, lp_iter, x, _ = _exact(pt, iter_st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=iter_screen,
                                   keep=iter_keep)
@@ -352,16 +357,18 @@ def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_pr
         half *= 0.6
         if cfg.robust:
             w = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, rate=rate)[1]
-        if cfg.exact_prune_gap > 0:  # eq. (2) itself: the EM's scores move with the inlier weights
-            with torch.no_grad():
-                score_iter = objective(prior, x, yb, mb, theta, scale, offset, cfg, out_std, rate)
-            x_iter = x
-    prune, leader = None, None
-    if score_iter is not None and H > 1:  # far behind in the camera update: kept out of the final E-step
+    prune = None
+    if lp_iter is not None and cfg.exact_prune_gap > 0 and H > 1:
+        # far behind after the camera update: kept out of the final E-step. Eq. (2) itself: the
+        # EM's scores move with the inlier weights that update changed
+        with torch.no_grad():
+            score_iter = objective(prior, x, yb, mb, theta, scale, offset, cfg, out_std, rate)
         best_iter = score_iter.view(N, H).max(1)
-        leader = (torch.arange(N) * H + best_iter.indices).repeat_interleave(H)
         prune = score_iter < best_iter.values.repeat_interleave(H) - cfg.exact_prune_gap
-        prune = prune if bool(prune.any()) else None
+        if bool(prune.any()):
+            x_iter, leader = x, (torch.arange(N) * H + best_iter.indices).repeat_interleave(H)
+        else:
+            prune = None
     comps, log_post, x, approx = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=screen,
                                         ranked=None if cfg.exact_screen_missing else mb.all(1), group=H, skip=prune)
     if prune is not None:  # they keep the camera update's solve, and are solved in full if stitching keeps one
