@@ -25,8 +25,9 @@ Cases:
 
 Methods: the full tracker (multi-frame templates, support maps, 3D feedback from the prior),
 the tracker with a single-frame template (Ju et al.), without support maps, without 3D
-feedback, without the limb-angle search (beyond the paper), and OpenCV's pyramidal
-Lucas-Kanade tracking of the initial points.
+feedback, without the limb-angle search (beyond the paper), with the optical flow's
+prediction of the arms (beyond the paper; ``flow_weight``, off by default), and OpenCV's
+pyramidal Lucas-Kanade tracking of the initial points.
 Without ``--prior`` a prior is fitted on built-in synthetic motions for the synthetic cases (the
 cases are held out) and, for JHMDB, on the CMU motion capture in $MOTIONPRIOR_DATA (real motion
 for real video).
@@ -56,6 +57,7 @@ METHODS = {
     "no_support_maps": dict(support_maps=False),
     "no_3d_feedback": dict(feedback_weight=0.0),
     "no_limb_search": dict(limb_search_steps=0),
+    "with_optical_flow": dict(flow_weight=1.0),   # beyond the paper, off by default
 }
 
 
@@ -213,8 +215,8 @@ def run_sideways(prior, root: Path, start: int = 80, frames: int = 50) -> None:
 
 
 def run_speed(prior) -> None:
-    print("\n| image | body height px | frames/s (full) | frames/s (no 3D feedback) |")
-    print("|---|---|---|---|")
+    print("\n| image | body height px | frames/s (full) | frames/s (no 3D feedback) | frames/s (with optical flow) |")
+    print("|---|---|---|---|---|")
     m = generate_motion("walk", num_frames=30, rng=np.random.default_rng(5))
     warm = render_video(m.slice(0, 12), theta=1.2, image_size=(240, 320), body_height_px=180)
     track(warm.frames, warm.points2d[0], prior=prior)  # one-off costs: the prior's cached tensors, first calls
@@ -222,7 +224,9 @@ def run_speed(prior) -> None:
         vid = render_video(m, theta=1.2, image_size=size, body_height_px=h)
         full = track(vid.frames, vid.points2d[0], prior=prior)
         bare = track(vid.frames, vid.points2d[0])
-        print(f"| {size[1]}x{size[0]} | {h} | {full.num_frames / full.seconds:.1f} | {bare.num_frames / bare.seconds:.1f} |", flush=True)
+        flow = track(vid.frames, vid.points2d[0], prior=prior, **METHODS["with_optical_flow"])
+        fps = [r.num_frames / r.seconds for r in (full, bare, flow)]
+        print(f"| {size[1]}x{size[0]} | {h} | " + " | ".join(f"{v:.1f}" for v in fps) + " |", flush=True)
 
 
 def cmu_prior(root: Path) -> SnippetPrior | None:

@@ -29,3 +29,8 @@ limb_search_deg: 25.0       # degrees between the searched angle offsets
 limb_search_legs: false     # search the legs too (on JHMDB their coarse scores misled the fit)
 limb_search_visibility: 0.5 # limbs less visible than this in the previous frame are not searched
 limb_search_margin: 0.05    # a searched pose must beat the start by this share of its image term
+flow_weight: 0.0            # weight of the optical flow's prediction of the arms (0 = off; beyond the paper)
+flow_sigma: 8.0             # px: spread of that prediction
+flow_robust: 3.0            # sigmas beyond which the flow's pull flattens (0 = quadratic)
+flow_max_error: 0.005       # pixels whose forward-backward flow error exceeds this share of the body height are left out
+flow_legs: false            # the flow predicts the legs too (on a real walk the crossing legs' flow misled the fit)

@@ -59,6 +59,14 @@ class TrackerConfig:
             in the previous frame are not searched (their templates say little).
         limb_search_margin: a searched pose replaces the start only where its score is lower by
             this share of the start's image term.
+        flow_weight: weight of the dense optical flow's prediction of the points
+            (:mod:`~motionprior.tracker.flow`; 0: none).
+        flow_sigma: pixels: spread of that prediction.
+        flow_robust: its penalty turns logarithmic beyond about this many sigmas (0: quadratic).
+        flow_max_error: points whose forward-backward flow error exceeds this share of the body
+            height get no flow prediction.
+        flow_legs: the flow predicts the legs' points too, not only the arms' (on a real walk
+            the crossing legs' flow is each other's).
     """
 
     template_size: tuple[int, int] = (10, 20)
@@ -91,6 +99,11 @@ class TrackerConfig:
     limb_search_legs: bool = False
     limb_search_visibility: float = 0.5
     limb_search_margin: float = 0.05
+    flow_weight: float = 0.0
+    flow_sigma: float = 8.0
+    flow_robust: float = 3.0
+    flow_max_error: float = 0.005
+    flow_legs: bool = False
 
     def __post_init__(self) -> None:
         ts = tuple(self.template_size)
@@ -119,6 +132,8 @@ class TrackerConfig:
             (self.limb_search_steps >= 0 and self.limb_search_deg > 0, "limb_search_steps must be >= 0 and limb_search_deg > 0"),
             (0 <= self.limb_search_visibility <= 1, "limb_search_visibility must be in [0, 1]"),
             (self.limb_search_margin >= 0, "limb_search_margin must be >= 0"),
+            (self.flow_weight >= 0 and self.flow_sigma > 0 and self.flow_robust >= 0 and self.flow_max_error > 0,
+             "flow_weight and flow_robust must be >= 0, flow_sigma and flow_max_error > 0"),
         ]
         for ok, message in checks:
             if not ok:

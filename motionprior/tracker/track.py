@@ -16,6 +16,7 @@ from .body import PART_END, PART_START, constants_from_points, fit_parameters
 from .config import TrackerConfig
 from .detections import as_detections, confirmed_confidence
 from .feedback import forecasts
+from .flow import flow_prediction
 from .fit import FrameFit, Prediction, evaluate_frame, fit_frame, frame_energy, order_scores
 from .init import InitPose, complete_pose, init_from_array, read_init
 from .pyramid import image_pyramid
@@ -140,6 +141,9 @@ def track(video, init, prior=None, config: TrackerConfig | None = None, progress
         if cfg.motion_weight > 0:
             q = prev.points + 0.5 * (prev.points - before.points)
             preds.append(Prediction(q, torch.full((NUM_JOINTS,), cfg.motion_sigma, dtype=torch.float32), cfg.motion_weight))
+        flow = flow_prediction(frames[t - 1], frames[t], prev, const, _JOINT_PARTS, body_px, cfg)
+        if flow is not None:
+            preds.append(flow)
         seen = det.prediction(t, body_px, cfg) if det is not None else None
         if seen is not None:
             preds.append(seen)
