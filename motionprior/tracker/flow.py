@@ -83,10 +83,11 @@ def part_motion_points(flows, scale: float, affines: torch.Tensor, support: torc
     Q, h, w = support.shape
     g = template_grid((h, w), torch.float64)
     xy = torch.einsum("qij,hwj->qhwi", affines.double(), g).reshape(-1, 2).numpy()
-    f = _sample(fwd, xy * scale)
-    err = np.linalg.norm(f + _sample(bwd, xy * scale + f), axis=-1) / scale
+    xs = (xy + 0.5) * scale - 0.5                                          # pixel centres in the shrunk frames
+    f = _sample(fwd, xs)
+    err = np.linalg.norm(f + _sample(bwd, xs + f), axis=-1) / scale
     Hf, Wf = fwd.shape[:2]
-    inside = (xy[:, 0] * scale >= 0) & (xy[:, 0] * scale <= Wf - 1) & (xy[:, 1] * scale >= 0) & (xy[:, 1] * scale <= Hf - 1)
+    inside = (xs[:, 0] >= 0) & (xs[:, 0] <= Wf - 1) & (xs[:, 1] >= 0) & (xs[:, 1] <= Hf - 1)
     wt = support.double().reshape(-1).numpy() * (err <= max_error_px) * inside
     x, y = xy.reshape(Q, -1, 2), (xy + f / scale).reshape(Q, -1, 2)
     wt = wt.reshape(Q, -1)
