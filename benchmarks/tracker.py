@@ -1,6 +1,6 @@
 """The 2D tracker against Lucas-Kanade and its ablations; one table.
 
-    python benchmarks/tracker.py [--prior PRIOR.pt] [--frames 100]
+    python benchmarks/tracker.py [--prior PRIOR.pt] [--frames 100] [--skip CASE ...]
 
 Cases:
 1. synthetic renders (held-out motions, ~300 px body height) of the paper's three kinds:
@@ -21,7 +21,13 @@ Cases:
    man stands in the background. The init is MediaPipe's frame 80 on a box around her
    (``detect_video(box=...)``), and the reference is MediaPipe's points on that crop
    (a detector, not ground truth): the share of its confident points (>= 0.8) more than 0.1
-   body heights from the track, overall and for the arms and legs (elbow to hand, knee to toe).
+   body heights from the track, overall and for the arms and legs (elbow to hand, knee to toe);
+5. (beyond the issue) ``taiji`` ($MOTIONPRIOR_DATA): a man doing tai chi in a 1280x720 video,
+   412 frames tracked as three windows of up to 150 frames, each from the shipped MediaPipe
+   pseudo-labels of its first frame; the reference is those labels (a detector, not ground
+   truth): the share of confident points (>= 0.8) more than 0.1 body heights from the track,
+   per window and over all, with a 95 % interval of each method's share minus the full
+   tracker's from resampling the frames.
 
 Methods: the full tracker (multi-frame templates, support maps, 3D feedback from the prior),
 the tracker with a single-frame template (Ju et al.), without support maps, without 3D
@@ -214,6 +220,41 @@ def run_sideways(prior, root: Path, start: int = 80, frames: int = 50) -> None:
               f"| {np.median(err[sure]):.1f} | {fps} |", flush=True)
 
 
+def run_taiji(prior, root: Path, window: int = 150) -> None:
+    video = root / "video" / "taiji" / "taiji.mp4"
+    labels = root / "video" / "taiji" / "pseudo_labels" / "taiji.mediapipe_pose_full.json"
+    if not (video.is_file() and labels.is_file()):
+        print(f"\ntaiji: skipped ({video} or its pseudo-labels not found; set MOTIONPRIOR_DATA)")
+        return
+    frames, _ = read_video(video)
+    ref = load_mediapipe_json(labels)
+    starts = list(range(0, len(frames) - 10, window))
+    sure, far, fps = [], {}, {}                                          # per window: (T_w, J)
+    for s0 in starts:
+        clip, pts, conf = frames[s0:s0 + window], ref.points[s0:s0 + window], ref.confidence[s0:s0 + window]
+        init = complete_pose(pts[0])
+        height = np.nanmax(pts[..., 1], 1) - np.nanmin(pts[..., 1], 1)
+        sure.append((conf >= 0.8) & np.isfinite(pts).all(-1))
+        for method, opts in list(METHODS.items()) + [("lucas_kanade", None)]:
+            t0 = time.perf_counter()
+            p = lucas_kanade(clip, init) if opts is None else track(clip, init, prior=prior, **opts).points
+            fps.setdefault(method, []).append(len(clip) / (time.perf_counter() - t0))
+            far.setdefault(method, []).append((np.linalg.norm(p - pts, axis=-1) > 0.1 * height[:, None]) & sure[-1])
+    spans = ", ".join(f"{s0}-{s0 + len(w) - 1}" for s0, w in zip(starts, sure))
+    print(f"\n| taiji (1280x720, frames {spans}) | far % per window | far % all | all minus full's, 95 % CI | frames/s |")
+    print("|---|---|---|---|---|")
+    every = np.concatenate(sure)
+    draws = np.random.default_rng(0).integers(0, len(every), (2000, len(every)))   # frames, the same for all
+    resampled = lambda f: 100 * f[draws].sum((1, 2)) / every[draws].sum((1, 2))
+    full = resampled(np.concatenate(far["full"]))
+    for method, fs in far.items():
+        per = " / ".join(f"{100 * f.sum() / max(1, s.sum()):.1f}" for f, s in zip(fs, sure))
+        total = 100 * np.concatenate(fs).sum() / every.sum()
+        ci = "–" if method == "full" else "{:+.1f} to {:+.1f}".format(
+            *np.percentile(resampled(np.concatenate(fs)) - full, [2.5, 97.5]))
+        print(f"| {method} | {per} | {total:.1f} | {ci} | {np.mean(fps[method]):.1f} |", flush=True)
+
+
 def run_speed(prior) -> None:
     print("\n| image | body height px | frames/s (full) | frames/s (no 3D feedback) | frames/s (with optical flow) |")
     print("|---|---|---|---|---|")
@@ -244,7 +285,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--prior", default=None, help="SnippetPrior checkpoint for the 3D feedback")
     ap.add_argument("--frames", type=int, default=100)
-    ap.add_argument("--skip", nargs="*", default=[], choices=["synthetic", "jhmdb", "speed", "sideways"])
+    ap.add_argument("--skip", nargs="*", default=[], choices=["synthetic", "jhmdb", "speed", "sideways", "taiji"])
     args = ap.parse_args()
     if args.prior:
         prior = SnippetPrior.load(args.prior)
@@ -258,13 +299,15 @@ def main() -> None:
         run_synthetic(prior, args.frames)
     root = Path(os.environ.get("MOTIONPRIOR_DATA", "../shared"))
     real = None
-    if "jhmdb" not in args.skip or "sideways" not in args.skip:
+    if not {"jhmdb", "sideways", "taiji"} <= set(args.skip):
         real = prior if args.prior else cmu_prior(root)
         print(f"\nprior for the real video: {real}")
     if "jhmdb" not in args.skip:
         run_jhmdb(real, root)
     if "sideways" not in args.skip:
         run_sideways(real, root)
+    if "taiji" not in args.skip:
+        run_taiji(real, root)
     if "speed" not in args.skip:
         run_speed(prior)
 
