@@ -122,17 +122,25 @@ def _row(case, method, s, fps):
             f"| {fps:.1f} |")
 
 
+def every_method(frames, init, prior, extra: dict | None = None) -> dict[str, tuple[np.ndarray, float]]:
+    """``{method: (points (T, J, 2), frames/s)}``: the tracker under every :data:`METHODS` entry,
+    then under ``extra``'s options, then Lucas-Kanade."""
+    out = {}
+    for method, opts in {**METHODS, **(extra or {})}.items():
+        tr = track(frames, init, prior=prior, **opts)
+        out[method] = tr.points, tr.num_frames / tr.seconds
+    t0 = time.perf_counter()
+    lk = lucas_kanade(frames, init)
+    out["lucas_kanade"] = lk, len(lk) / (time.perf_counter() - t0)
+    return out
+
+
 def run_synthetic(prior, frames: int) -> None:
     print("| case | method | mean error px | within 10 px % | drift px | first lost frame | frames/s |")
     print("|---|---|---|---|---|---|---|")
     for name, vid in synthetic_cases(frames):
-        init = vid.points2d[0]
-        for method, opts in METHODS.items():
-            tr = track(vid.frames, init, prior=prior, **opts)
-            print(_row(name, method, _scores(tr.points, vid.points2d), tr.num_frames / tr.seconds), flush=True)
-        t0 = time.perf_counter()
-        lk = lucas_kanade(vid.frames, init)
-        print(_row(name, "lucas_kanade", _scores(lk, vid.points2d), len(lk) / (time.perf_counter() - t0)), flush=True)
+        for method, (pts, fps) in every_method(vid.frames, vid.points2d[0], prior).items():
+            print(_row(name, method, _scores(pts, vid.points2d), fps), flush=True)
 
 
 def run_jhmdb(prior, root: Path) -> None:
@@ -152,16 +160,11 @@ def run_jhmdb(prior, root: Path) -> None:
     print("\n| JHMDB goalkeeping (40 frames) | median error / body height % | PCK@0.2 torso % | PCK@0.2 box % "
           "| PCK torso minus full's, 95 % CI | frames/s |")
     print("|---|---|---|---|---|---|")
-    results = {m: track(frames, init, prior=prior, **o) for m, o in METHODS.items()}
     labels = sorted((clip / "pseudo_labels").glob("*.mediapipe_pose_full.json"))
     mediapipe = load_mediapipe_json(labels[0]) if labels else None
-    if mediapipe is not None:  # beyond the paper: the detector's points as a second opinion
-        results["full + mediapipe detections"] = track(frames, init, prior=prior, detections=mediapipe)
-    t0 = time.perf_counter()
-    lk = lucas_kanade(frames, init)
-    lk_fps = len(lk) / (time.perf_counter() - t0)
-    rows = [(m, r.points, f"{r.num_frames / r.seconds:.1f}") for m, r in results.items()]
-    rows.append(("lucas_kanade", lk, f"{lk_fps:.1f}"))
+    # beyond the paper: the detector's points as a second opinion
+    extra = {"full + mediapipe detections": dict(detections=mediapipe)} if mediapipe is not None else None
+    rows = [(m, pts, f"{fps:.1f}") for m, (pts, fps) in every_method(frames, init, prior, extra).items()]
     if mediapipe is not None:  # a detector's error under the same conventions: what the annotation allows
         rows.append(("mediapipe_pseudo_labels (reference)", mediapipe.points, "–"))
     errors = {}
@@ -207,11 +210,7 @@ def run_sideways(prior, root: Path, start: int = 80, frames: int = 50) -> None:
     print(f"\n| sports2d sideways walk (frames {start}-{start + frames - 1}) | far % | arms far % | legs far % "
           "| median px | frames/s |")
     print("|---|---|---|---|---|---|")
-    results = {m: track(clip, init, prior=prior, **o) for m, o in METHODS.items()}
-    t0 = time.perf_counter()
-    lk = lucas_kanade(clip, init)
-    rows = [(m, r.points, f"{r.num_frames / r.seconds:.1f}") for m, r in results.items()]
-    rows.append(("lucas_kanade", lk, f"{len(lk) / (time.perf_counter() - t0):.1f}"))
+    rows = [(m, pts, f"{fps:.1f}") for m, (pts, fps) in every_method(clip, init, prior).items()]
     for method, pts, fps in rows:
         err = np.linalg.norm(pts - ref.points, axis=-1)
         far = (err > 0.1 * height[:, None]) & sure
@@ -235,10 +234,8 @@ def run_taiji(prior, root: Path, window: int = 150) -> None:
         init = complete_pose(pts[0])
         height = np.nanmax(pts[..., 1], 1) - np.nanmin(pts[..., 1], 1)
         sure.append((conf >= 0.8) & np.isfinite(pts).all(-1))
-        for method, opts in list(METHODS.items()) + [("lucas_kanade", None)]:
-            t0 = time.perf_counter()
-            p = lucas_kanade(clip, init) if opts is None else track(clip, init, prior=prior, **opts).points
-            fps.setdefault(method, []).append(len(clip) / (time.perf_counter() - t0))
+        for method, (p, rate) in every_method(clip, init, prior).items():
+            fps.setdefault(method, []).append(rate)
             far.setdefault(method, []).append((np.linalg.norm(p - pts, axis=-1) > 0.1 * height[:, None]) & sure[-1])
     spans = ", ".join(f"{s0}-{s0 + len(w) - 1}" for s0, w in zip(starts, sure))
     print(f"\n| taiji (1280x720, frames {spans}) | far % per window | far % all | all minus full's, 95 % CI | frames/s |")

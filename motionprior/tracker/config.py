@@ -59,12 +59,12 @@ class TrackerConfig:
             in the previous frame are not searched (their templates say little).
         limb_search_margin: a searched pose replaces the start only where its score is lower by
             this share of the start's image term.
-        flow_weight: weight of the dense optical flow's prediction of the points
+        flow_weight: weight of the dense optical flow's prediction of the arms' points
             (:mod:`~motionprior.tracker.flow`; 0: none).
         flow_sigma: pixels: spread of that prediction.
         flow_robust: its penalty turns logarithmic beyond about this many sigmas (0: quadratic).
-        flow_max_error: points whose forward-backward flow error exceeds this share of the body
-            height get no flow prediction.
+        flow_max_error: pixels whose forward-backward flow error exceeds this share of the body
+            height are left out of the parts' motion fit.
         flow_legs: the flow predicts the legs' points too, not only the arms' (on a real walk
             the crossing legs' flow is each other's).
     """
