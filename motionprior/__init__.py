@@ -4,6 +4,7 @@ After Howe, Leventon & Freeman, "Bayesian Reconstruction of 3D Human Motion from
 Video" (NIPS 1999): a Gaussian-mixture prior over short snippets of motion capture.
 """
 
+from .camera import FittedCamera, OrthographicCamera, PinholeCamera
 from .errors import CheckpointError, MotionFormatError, MotionPriorError, RigError
 from .io import load_motion
 from .motion import DEFAULT_FPS, Motion
@@ -18,8 +19,9 @@ from .pipeline import KeypointsReconstruction, VideoReconstruction, lift_keypoin
 __version__ = "0.1.0"
 
 __all__ = [
-    "BONES", "CheckpointError", "DEFAULT_FPS", "JOINT_NAMES", "KeypointsReconstruction", "LR_SWAP", "Motion",
-    "MotionFormatError", "MotionPriorError", "PARENTS", "PriorConfig", "RIGID_BONES",
+    "BONES", "CheckpointError", "DEFAULT_FPS", "FittedCamera", "JOINT_NAMES", "KeypointsReconstruction", "LR_SWAP", "Motion",
+    "MotionFormatError", "MotionPriorError", "OrthographicCamera", "PARENTS", "PinholeCamera", "PriorConfig",
+    "RIGID_BONES",
     "Reconstruction", "ReconstructConfig", "RigError", "SnippetLayout", "SnippetPrior",
     "Track", "TrackerConfig", "VideoReconstruction", "lift_keypoints", "load_keypoints", "load_motion", "make_snippets", "mirror_snippets", "reconstruct",
     "reconstruct_video", "snippets_from_motions", "track",

@@ -47,6 +47,46 @@ def _detections(args, frames):
     return kp
 
 
+def _camera(args, image_size):
+    """The camera of ``--camera``, ``--focal`` / ``--fov``, ``--pitch`` and ``--roll`` for frames of
+    ``image_size = (W, H)`` (``None`` where unknown)."""
+    import math
+
+    from .camera import OrthographicCamera, PinholeCamera
+
+    focal, fov = getattr(args, "focal", None), getattr(args, "fov", None)
+    pitch, roll = getattr(args, "pitch", None), getattr(args, "roll", None)
+    tilt = {k: (None if v is None else math.radians(v)) for k, v in (("pitch", pitch), ("roll", roll))}
+    if focal is not None and fov is not None:
+        raise MotionPriorError("give --focal or --fov, not both")
+    if getattr(args, "camera", "pinhole") == "orthographic":
+        if focal is not None or fov is not None or getattr(args, "subject_height", None) is not None:
+            raise MotionPriorError("--focal, --fov and --subject-height need --camera pinhole")
+        return OrthographicCamera(**tilt)
+    if image_size is None:
+        if focal is not None or fov is not None:
+            raise MotionPriorError("--focal / --fov need the image size: these keypoints do not state it (give --video)")
+        return None
+    if fov is not None:
+        return PinholeCamera.from_fov(image_size, fov, **tilt)
+    return PinholeCamera(image_size, focal=focal, **tilt)
+
+
+def _camera_options(p) -> None:
+    """The options of every command that lifts to 3D."""
+    p.add_argument("--camera", choices=("pinhole", "orthographic"), default="pinhole",
+                   help="pinhole (default: absolute depth, a metric path on the floor; the focal length and the "
+                        "tilt estimated unless given) or the paper's orthographic camera")
+    p.add_argument("--focal", type=float, default=None, metavar="PX", help="the focal length in pixels, if known")
+    p.add_argument("--fov", type=float, default=None, metavar="DEG",
+                   help="the horizontal field of view in degrees, if known (instead of --focal)")
+    p.add_argument("--pitch", type=float, default=None, metavar="DEG",
+                   help="the camera's known pitch in degrees (positive looking down); default: estimated")
+    p.add_argument("--roll", type=float, default=None, metavar="DEG", help="the camera's known roll in degrees")
+    p.add_argument("--subject-height", type=float, default=None, metavar="M",
+                   help="the person's standing height in metres, if known (sets the absolute size)")
+
+
 def cmd_reconstruct(args) -> None:
     from .io.video import read_video
     from .outputs import check_writable, render_views, write_outputs
@@ -60,9 +100,11 @@ def cmd_reconstruct(args) -> None:
     out = check_writable(args.out)
     frames, fps = read_video(video, max_frames=args.max_frames)
     init = read_init(init_path, frames.shape[1:3])   # checks the init against the frame size
+    camera = _camera(args, (frames.shape[2], frames.shape[1]))
     res = reconstruct_video(frames, init, prior, tracker=_options(args.tracker, "--tracker"),
                             solver=_options(args.solver, "--solver"), feedback=not args.no_feedback,
-                            progress=not args.quiet, fps=fps, detections=_detections(args, frames))
+                            progress=not args.quiet, fps=fps, detections=_detections(args, frames),
+                            camera=camera, subject_height=args.subject_height)
     views = render_views(res, frames)
     paths = write_outputs(out, res, frames, fps, rendered=views)
     if args.tensorboard:
@@ -70,7 +112,7 @@ def cmd_reconstruct(args) -> None:
         paths["tensorboard"] = Path(args.tensorboard)
     print(f"tracked {res.track.num_frames} frames in {res.seconds[0]:.1f} s, reconstructed in {res.seconds[1]:.1f} s; "
           f"mean 2D confidence {res.diagnostics.confidence.mean():.2f}, reprojection "
-          f"{float(res.diagnostics.reprojection_px.mean()):.1f} px")
+          f"{float(res.diagnostics.reprojection_px.mean()):.1f} px; {_camera_line(res.reconstruction)}")
     for name, p in paths.items():
         print(f"  {name:<12} {p}")
 
@@ -91,6 +133,8 @@ def _lift_video(path: str, kp) -> tuple:
 
 
 def cmd_lift(args) -> None:
+    from dataclasses import replace
+
     from .io.keypoint_formats import load_keypoints, load_people
     from .outputs import check_writable
     from .pipeline import lift_keypoints
@@ -111,24 +155,44 @@ def cmd_lift(args) -> None:
                                  box=_box(args.box) if args.box else None, frame=args.frame, entry=args.entry,
                                  track_ids=not args.ignore_track_ids, layout=args.layout)]
     frames, video_fps = _lift_video(args.video, people[0]) if args.video else (None, None)
+    if frames is not None and people[0].width is None:  # the video says how big the frames are
+        people = [replace(kp, width=int(frames.shape[2]), height=int(frames.shape[1])) for kp in people]
+    size = None if people[0].width is None else (people[0].width, people[0].height)
+    camera = _camera(args, size)
     fps = people[0].fps or video_fps
     if fps is None and not args.quiet:
         print(f"{source} does not state its frame rate; lifting at the prior's {prior.layout.fps:g} frames/s (--fps)")
     for k, kp in enumerate(people):
         lift = lift_keypoints(kp, prior, solver=_options(args.solver, "--solver"), min_confidence=args.min_confidence,
-                              fps=fps, undo_swaps=not args.keep_labels)
+                              fps=fps, undo_swaps=not args.keep_labels, camera=camera,
+                              subject_height=args.subject_height)
         folder = out / f"person_{k}" if args.all_people else out
         paths = _write_lift(folder, lift, frames, video_fps)
         _report_lift(lift, kp.num_frames, args.min_confidence, paths, f"person {k}: " if args.all_people else "")
 
 
+def _camera_line(res) -> str:
+    """The fitted camera in words, for a command's report."""
+    import math
+
+    cam = res.camera
+    if cam is None or cam.model != "pinhole":
+        return "orthographic camera"
+    est = lambda name: " (estimated)" if name in cam.estimated else ""
+    return (f"camera: focal {cam.focal:.0f} px{est('focal')}, pitch {math.degrees(cam.pitch):.1f} deg{est('pitch')}, "
+            f"roll {math.degrees(cam.roll):.1f} deg{est('roll')}, {cam.height:.2f} m above the ground")
+
+
 def _report_lift(lift, num_frames: int, min_confidence: float, paths: dict, who: str = "") -> None:
+    import numpy as np
+
     rows, used = lift.frames, lift.confidence >= min_confidence
     swapped = ", ".join(f"{name} in {int(f.sum())}" for name, f in lift.swaps.items() if f.any()) or "none"
     print(f"{who}lifted frames {rows[0]}-{rows[-1]} of {num_frames} ({int(used.any(1).sum())} with a point at "
           f"confidence >= {min_confidence:g}) at {lift.fps:g} frames/s in {lift.seconds:.1f} s; mean inlier "
           f"probability of the points used {float(lift.reconstruction.inlier_prob.numpy()[used].mean()):.2f}; "
-          f"left/right swaps undone: {swapped}")
+          f"left/right swaps undone: {swapped}; reprojection {float(np.nanmean(lift.diagnostics.reprojection_px)):.1f} px")
+    print(f"{who}{_camera_line(lift.reconstruction)}")
     for name, p in paths.items():
         print(f"  {name:<12} {p}")
 
@@ -136,19 +200,22 @@ def _report_lift(lift, num_frames: int, min_confidence: float, paths: dict, who:
 def _write_lift(out: Path, lift, frames, video_fps) -> dict:
     """The files of one lift (:func:`~motionprior.pipeline.lift_keypoints`) in ``out``: the 3D
     files and the summary, and with the video's ``frames`` the overlay, turntable and preview."""
-    from .outputs import make_output_folder, render_keypoint_views, write_motion, write_preview
+    from .outputs import floor_plan, level_joints, make_output_folder, render_keypoint_views, write_motion, write_preview
     from .viz.skeleton3d import save_figure, summary_figure
 
     res, d, rows = lift.reconstruction, lift.diagnostics, lift.frames
-    joints = res.joints3d.double().numpy()
+    level = level_joints(res)  # the views stand on a level floor whatever the camera's tilt
     pts, conf = lift.points2d, lift.confidence
-    fig = summary_figure(joints, res.joint_std.numpy(), pts, conf, lift.fps)
-    views = render_keypoint_views(frames[rows], pts, conf, joints, rows) if frames is not None else None
+    fig = summary_figure(level, res.joint_std.numpy(), pts, conf, lift.fps)
+    plan = floor_plan(res, lift.fps)
+    views = render_keypoint_views(frames[rows], pts, conf, level, rows) if frames is not None else None
     out = make_output_folder(out)
     paths = write_motion(out, res, lift.fps, frames=rows, confidence=d.confidence, reprojection_px=d.reprojection_px,
                          joint_std_mm=d.joint_std_mm, inlier=d.inlier)
     save_figure(fig, out / "summary.png")
     paths["summary"] = out / "summary.png"
+    save_figure(plan, out / "floor_plan.png")
+    paths["floor_plan"] = out / "floor_plan.png"
     if views is not None:
         from .io.video import write_video
 
@@ -248,7 +315,8 @@ def cmd_detect(args) -> None:
     if prior is not None:  # the same lift as `motionprior lift detections.json --video VIDEO`
         from .pipeline import LIFT_MIN_CONFIDENCE, lift_keypoints
 
-        lift = lift_keypoints(kp, prior, fps=fps)
+        lift = lift_keypoints(kp, prior, fps=fps, camera=_camera(args, (frames.shape[2], frames.shape[1])),
+                              subject_height=args.subject_height)
         _report_lift(lift, kp.num_frames, LIFT_MIN_CONFIDENCE, _write_lift(out, lift, frames, fps))
 
 
@@ -307,6 +375,7 @@ def build_parser() -> argparse.ArgumentParser:
     _video_options(r)
     r.add_argument("--no-feedback", action="store_true", help="track without the prior's 3D feedback")
     r.add_argument("--solver", nargs="*", default=[], metavar="KEY=VALUE", help="reconstruction options (ReconstructConfig)")
+    _camera_options(r)
     r.add_argument("--tensorboard", default=None, metavar="DIR",
                    help="also log per-frame and per-snippet scalars, components and images to DIR")
     r.set_defaults(run=cmd_reconstruct)
@@ -348,6 +417,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="lift the left/right labels as given (by default frames where the detector swapped the "
                          "arms or legs are relabelled first)")
     li.add_argument("--solver", nargs="*", default=[], metavar="KEY=VALUE", help="reconstruction options (ReconstructConfig)")
+    _camera_options(li)
     li.add_argument("--quiet", action="store_true")
     li.set_defaults(run=cmd_lift)
     d = sub.add_parser("demo", help="the whole system on a held-out motion (built-in data; data=cmu for CMU)",
@@ -383,6 +453,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--min-confidence", type=float, default=0.5,
                    help="the init's points: those at least this confident (the lift uses lift's 0.2)")
     e.add_argument("--prior", default=None, help="a SnippetPrior checkpoint: also lift the detections to 3D")
+    _camera_options(e)
     e.add_argument("--max-frames", type=int, default=None)
     e.add_argument("--quiet", action="store_true")
     e.set_defaults(run=cmd_detect)

@@ -151,3 +151,98 @@ def uncertainty_coverage(pred, true, std, k: float = 2.0) -> torch.Tensor:
         raise MotionPriorError(f"expected std of shape {tuple(pred.shape[:2])}; got {tuple(std.shape)}")
     err = per_joint_error(similarity_align(pred, true), true)
     return (err <= k * 3 ** 0.5 * std).double().mean()
+
+
+# --------------------------------------------------------------------------------------------
+# world-frame metrics, as WHAM, GVHMR and SLAHMR define them on EMDB (100-frame chunks). Every
+# one is invariant to a rotation of the prediction's frame, so a camera-frame prediction and
+# its world-frame version score the same.
+
+
+def _chunks(T: int, size: int) -> list[slice]:
+    """Consecutive chunks of ``size`` frames; a last partial chunk of at least half a chunk
+    counts, a shorter one joins the chunk before it (a sequence shorter than ``size`` is one)."""
+    if T <= size:
+        return [slice(0, T)]
+    cuts = list(range(0, T - size + 1, size))
+    out = [slice(a, a + size) for a in cuts]
+    rest = T - (cuts[-1] + size)
+    if rest >= size // 2:
+        out.append(slice(T - rest, T))
+    elif rest > 0:
+        out[-1] = slice(out[-1].start, T)
+    return out
+
+
+def _align(pred: torch.Tensor, true: torch.Tensor, fit: slice | None = None, scale: bool = True) -> torch.Tensor:
+    """``pred (T, J, 3)`` moved by the transform (similarity, or rigid with ``scale=False``)
+    that best fits its frames ``fit`` (all by default) to ``true``'s."""
+    fit = fit or slice(None)
+    p, t = pred[fit].reshape(-1, 3), true[fit].reshape(-1, 3)
+    mp_, mt = p.mean(0), t.mean(0)
+    pc, tc = p - mp_, t - mt
+    U, S, Vh = torch.linalg.svd(pc.T @ tc)
+    E = torch.ones_like(S)
+    E[-1] = torch.sign(torch.det(U @ Vh))
+    R = (U * E[None]) @ Vh
+    s = (S * E).sum() / (pc * pc).sum().clamp_min(1e-12) if scale else torch.ones((), dtype=pred.dtype)
+    return s * (pred - mp_) @ R + mt
+
+
+def wa_mpjpe(pred, true, chunk: int = 100) -> torch.Tensor:
+    """World-aligned MPJPE: per chunk of ``chunk`` frames, one similarity transform for all its
+    joints and frames (so the trajectory counts), then the mean joint error; the mean over chunks."""
+    pred, true = _check(pred, true)
+    return torch.stack([per_joint_error(_align(pred[c], true[c]), true[c]).mean()
+                        for c in _chunks(pred.shape[0], chunk)]).mean()
+
+
+def w_mpjpe(pred, true, chunk: int = 100) -> torch.Tensor:
+    """World MPJPE: per chunk, the similarity transform that fits its first two frames, applied to
+    all of it (errors of the trajectory's direction and drift count in full)."""
+    pred, true = _check(pred, true)
+    return torch.stack([per_joint_error(_align(pred[c], true[c], fit=slice(0, 2)), true[c]).mean()
+                        for c in _chunks(pred.shape[0], chunk)]).mean()
+
+
+def root_translation_error(pred, true, chunk: int = 100) -> torch.Tensor:
+    """RTE: per chunk, the pelvis trajectory rigidly aligned (rotation and translation, no scale)
+    to the truth's, its mean error over the truth's path length (a share: 0.05 is 5 %)."""
+    pred, true = _check(pred, true)
+    out = []
+    for c in _chunks(pred.shape[0], chunk):
+        p, t = pred[c, _PELVIS:_PELVIS + 1], true[c, _PELVIS:_PELVIS + 1]
+        path = (t[1:, 0] - t[:-1, 0]).norm(dim=-1).sum().clamp_min(1e-6)
+        out.append(per_joint_error(_align(p, t, scale=False), t).mean() / path)
+    return torch.stack(out).mean()
+
+
+def jitter(joints, fps: float) -> torch.Tensor:
+    """Mean norm of the joints' third finite difference (jerk), units / s^3."""
+    joints = torch.as_tensor(joints, dtype=torch.float64)
+    if joints.shape[0] < 4:
+        return torch.zeros((), dtype=torch.float64)
+    jerk = joints[3:] - 3 * joints[2:-1] + 3 * joints[1:-2] - joints[:-3]
+    return jerk.norm(dim=-1).mean() * fps ** 3
+
+
+def foot_sliding(pred, true, threshold: float = 0.01) -> torch.Tensor:
+    """Mean displacement per frame (units) of the predicted ankles and toes in the frames where the
+    true one moves less than ``threshold`` (units per frame): planted in the truth."""
+    pred, true = _check(pred, true)
+    feet = [JOINT_INDEX[n] for n in ("l_ankle", "l_toe", "r_ankle", "r_toe")]
+    step_t = (true[1:, feet] - true[:-1, feet]).norm(dim=-1)
+    step_p = (pred[1:, feet] - pred[:-1, feet]).norm(dim=-1)
+    planted = step_t < threshold
+    return step_p[planted].mean() if bool(planted.any()) else torch.zeros((), dtype=torch.float64)
+
+
+def bone_length_ratio(pred, true) -> torch.Tensor:
+    """The predicted body's size against the truth's: the mean over bones of the ratio of their
+    median lengths over time (1 is the true size)."""
+    pred, true = _check(pred, true)
+    c, p = torch.tensor(BONES).T
+    lp = (pred[:, c] - pred[:, p]).norm(dim=-1).median(0).values
+    lt = (true[:, c] - true[:, p]).norm(dim=-1).median(0).values
+    ok = lt > 1e-6
+    return (lp[ok] / lt[ok]).mean()

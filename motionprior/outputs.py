@@ -15,7 +15,8 @@ Files (``out/``):
 ``motion.bvh``      the motion on a skeleton with the mean bone lengths (opens in Blender)
 ``overlay.mp4``     the tracked patch model over the frames
 ``turntable.mp4``   the frames beside the 3D skeleton seen from a turning viewpoint
-``summary.png``     uncertainty, confidence and depth over time, and a few poses
+``summary.png``     uncertainty, confidence and depth over time, and a few poses (gravity-aligned)
+``floor_plan.png``  the root's path on the floor from above, with the camera
 ``preview.jpg``     two moments: the overlay beside the turned 3D view
 =================  ==========================================================================
 """
@@ -39,6 +40,31 @@ def camera_to_world(joints: np.ndarray, pitch: float = 0.0, roll: float = 0.0) -
     from .camera import camera_to_world as to_world
 
     return to_world(np.asarray(joints, dtype=np.float64), pitch, roll).numpy()
+
+
+def fitted_camera(res):
+    """The :class:`~motionprior.camera.FittedCamera` of a reconstruction (the config's tilt for a
+    result made before reconstructions carried one)."""
+    from .camera.models import FittedCamera
+
+    return res.camera if res.camera is not None else FittedCamera("orthographic", res.config.pitch, res.config.roll)
+
+
+def level_joints(res) -> np.ndarray:
+    """``(T, J, 3)`` float64: the reconstruction as a level camera at the same place and heading
+    would see it (x right, y down along gravity, z away): its world joints with Y and Z turned
+    back, so that views drawn from it stand on a level floor whatever the camera's tilt."""
+    return (fitted_camera(res).to_world(res.joints3d).numpy() * np.array([1.0, -1.0, -1.0]))
+
+
+def floor_plan(res, fps: float):
+    """:func:`~motionprior.viz.skeleton3d.floor_plan_figure` of a reconstruction."""
+    from .viz.skeleton3d import floor_plan_figure
+
+    cam = fitted_camera(res)
+    width = None if cam.image_size is None else cam.image_size[0]
+    return floor_plan_figure(cam.to_world(res.joints3d).numpy(), fps, cam.height,
+                             cam.focal if np.isfinite(cam.focal) else None, width)
 
 
 def check_writable(out: str | Path) -> Path:
@@ -75,7 +101,7 @@ def render_views(result, frames: np.ndarray) -> dict[str, np.ndarray]:
     from .viz.skeleton3d import turntable_video
 
     return {"overlay": draw_track(frames, result.track),
-            "turntable": turntable_video(frames[result.frames], np.asarray(result.joints3d, dtype=np.float64))}
+            "turntable": turntable_video(frames[result.frames], level_joints(result.reconstruction))}
 
 
 def render_keypoint_views(frames: np.ndarray, points2d: np.ndarray, confidence: np.ndarray,
@@ -115,7 +141,9 @@ def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views
     raw = np.asarray(result.joints3d, dtype=np.float64)
     if views:
         rendered = rendered or render_views(result, frames)
-        fig = summary_figure(raw, np.asarray(result.joint_std), tr.points, tr.confidence, fps)
+        fig = summary_figure(level_joints(result.reconstruction), np.asarray(result.joint_std), tr.points,
+                             tr.confidence, fps)
+        plan = floor_plan(result.reconstruction, fps)
     paths = {"track_npz": tr.save(out / "track.npz"), "track_json": tr.save(out / "track.json")}
     paths.update(write_motion(out, result.reconstruction, fps, raw, result.joint_std, result.frames,
                               confidence=d.confidence, reprojection_px=d.reprojection_px,
@@ -127,6 +155,8 @@ def write_outputs(out: str | Path, result, frames: np.ndarray, fps: float, views
         paths["turntable"] = write_video(out / "turntable.mp4", rendered["turntable"], fps)
         save_figure(fig, out / "summary.png")
         paths["summary"] = out / "summary.png"
+        save_figure(plan, out / "floor_plan.png")
+        paths["floor_plan"] = out / "floor_plan.png"
         paths["preview"] = write_preview(out / "preview.jpg", rendered["overlay"], rendered["turntable"])
     return paths
 
@@ -153,15 +183,21 @@ def write_motion(out: Path, res, fps: float, joints3d=None, joint_std=None, fram
     std = np.asarray(res.joint_std if joint_std is None else joint_std, dtype=np.float32)
     frames = np.arange(len(raw)) if frames is None else np.asarray(frames)
     rigid = rigid_joints(raw)  # bone lengths do not depend on the frame
-    world = camera_to_world(rigid, res.config.pitch, res.config.roll)
+    camera = fitted_camera(res)
+    world = camera.to_world(rigid).numpy()
     arrays = dict(joints3d=rigid.astype(np.float32), joints3d_raw=raw.astype(np.float32), joint_std=std,
                   joints_world=world.astype(np.float32), frames=frames,
                   theta=res.theta.numpy(), scale=res.scale.numpy(), translation=res.translation.numpy(),
                   window_starts=res.window_starts.numpy(), component=res.component.numpy(),
                   snippet_log_posterior=res.snippet_log_posterior.numpy(), **diagnostics,
-                  fps=np.array(fps), joint_names=np.array(JOINT_NAMES))
+                  fps=np.array(fps), joint_names=np.array(JOINT_NAMES),
+                  camera_rotation=camera.rotation.numpy(), camera_translation=camera.translation.numpy(),
+                  camera_focal=np.array(camera.focal), camera_pitch=np.array(camera.pitch),
+                  camera_roll=np.array(camera.roll), camera_height=np.array(camera.height))
     doc = {"joint_names": list(JOINT_NAMES), "units": "metres", "frame": "camera: x right, y down, z away",
-           "fps": fps, "frames": [{"frame": int(f), "joints3d": np.round(j, 5).tolist(),
+           "world": "Y up, ground at y = 0 (pinhole), the camera at (0, height, 0) looking along -Z; "
+                    "world = R^T (camera - t) with R, t the camera's rotation and translation",
+           "camera": camera.as_dict(), "fps": fps, "frames": [{"frame": int(f), "joints3d": np.round(j, 5).tolist(),
                                    "std": np.round(s, 5).tolist()} for f, j, s in zip(frames, rigid, std)]}
     paths = {"motion_npz": atomic_write(out / "motion3d.npz", lambda t: np.savez_compressed(t, **arrays), suffix=".npz"),
              "motion_json": atomic_write_json(out / "motion3d.json", doc)}

@@ -13,7 +13,9 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+import torch
 
+from .camera.models import OrthographicCamera, PinholeCamera
 from .errors import MotionPriorError
 from .io.keypoints2d import Keypoints2D
 from .reconstruct import Reconstruction, ReconstructConfig, reconstruct
@@ -64,8 +66,14 @@ class VideoReconstruction:
 
 
 def reprojection(res: Reconstruction, points: np.ndarray) -> np.ndarray:
-    """``(T, J)`` pixels between ``points (T, J, 2)`` and the 3D motion rendered orthographically
-    at the sequence scale (each frame's image offset fitted to its confident points)."""
+    """``(T, J)`` pixels between ``points (T, J, 2)`` and the 3D motion seen by its camera: a
+    pinhole camera's projection, or the orthographic render at the sequence scale (each frame's
+    image offset fitted to its confident points)."""
+    cam = res.camera
+    if cam is not None and cam.model == "pinhole":
+        from .reconstruct.perspective import reprojection_px
+
+        return reprojection_px(res.joints3d, torch.as_tensor(points), cam.focal, cam.center).numpy()
     proj = res.scale[0].item() * res.joints3d[..., :2].double().numpy()
     ok = np.isfinite(points).all(-1)
     off = np.nanmedian(np.where(ok[..., None], points - proj, np.nan), axis=1)   # (T, 2)
@@ -85,8 +93,22 @@ def track_sigma(points: np.ndarray, share: float = 0.01, floor: float = 2.0) -> 
     return float(max(floor, share * height))
 
 
+def default_camera(camera, image_size) -> OrthographicCamera | PinholeCamera | None:
+    """The camera of a lift whose image size (``(W, H)`` or ``None``) is known: ``camera`` as
+    given, else a :class:`~motionprior.PinholeCamera` of that size (focal length and tilt
+    estimated); without an image size, the orthographic camera (nothing says where the
+    principal point is)."""
+    if camera is not None:
+        if not isinstance(camera, (OrthographicCamera, PinholeCamera)):
+            raise MotionPriorError(f"camera must be a motionprior.OrthographicCamera or PinholeCamera (or None); "
+                                   f"got {type(camera).__name__}")
+        return camera
+    return None if image_size is None else PinholeCamera(tuple(int(v) for v in image_size))
+
+
 def _lift_points(points: np.ndarray, confidence: np.ndarray, prior, solver, min_confidence: float,
-                 fps: float | None) -> tuple[Reconstruction, FrameDiagnostics]:
+                 fps: float | None, camera=None, subject_height: float | None = None
+                 ) -> tuple[Reconstruction, FrameDiagnostics]:
     """:func:`reconstruct` of 2D points with their confidence (under ``min_confidence``:
     missing), the inlier noise from the body's size unless ``solver`` sets it."""
     if isinstance(solver, ReconstructConfig):
@@ -98,7 +120,8 @@ def _lift_points(points: np.ndarray, confidence: np.ndarray, prior, solver, min_
     conf = np.where(confidence >= min_confidence, confidence, 0.0)
     if (conf > 0).sum() == 0:
         conf = np.ones_like(confidence)  # every point unsure: still lift what was found, as plain points
-    res = reconstruct(points, prior, confidence=conf, config=rcfg, fps=fps)
+    res = reconstruct(points, prior, confidence=conf, config=rcfg, fps=fps, camera=camera,
+                      subject_height=subject_height)
     pts = np.where((conf > 0)[..., None], points, np.nan)
     with np.errstate(invalid="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # frames without a point: NaN
@@ -147,7 +170,8 @@ LIFT_MIN_CONFIDENCE = 0.2
 def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = None,
                    min_confidence: float = LIFT_MIN_CONFIDENCE,
                    fps: float | None = None, image_size: tuple[int, int] | None = None,
-                   undo_swaps: bool = True) -> KeypointsReconstruction:
+                   undo_swaps: bool = True, camera: OrthographicCamera | PinholeCamera | None = None,
+                   subject_height: float | None = None) -> KeypointsReconstruction:
     """Lift a 2D detector's keypoints to 3D (no tracking): any file :func:`~motionprior.io.
     keypoint_formats.load_keypoints` reads (motionprior, MediaPipe, COCO, OpenPose) or a
     :class:`~motionprior.io.keypoints2d.Keypoints2D`.
@@ -162,9 +186,13 @@ def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = N
             inliers a priori in proportion to their confidence. The frames before the first
             and after the last such point are left out.
         fps: the points' frame rate where the file does not state it (default: the prior's).
-        image_size: ``(height, width)`` where the file does not state it (for the record only).
+        image_size: ``(height, width)`` where the file does not state it.
         undo_swaps: relabel the frames where the detector swapped left and right arms or legs
             (:mod:`~motionprior.reconstruct.swaps`) before the lift.
+        camera: the camera model (:func:`default_camera`): by default a
+            :class:`~motionprior.PinholeCamera` of the keypoints' image size, its focal length
+            and tilt estimated; :class:`~motionprior.OrthographicCamera` for the paper's model.
+        subject_height: the person's standing height, metres, where known (pinhole camera).
 
     Returns:
         :class:`KeypointsReconstruction`.
@@ -191,14 +219,18 @@ def lift_keypoints(keypoints, prior, solver: ReconstructConfig | dict | None = N
     swaps = {name: np.zeros(len(frames), dtype=bool) for name in LIMB_GROUPS}
     if undo_swaps:  # decided on the points the lift uses, applied to all
         pts, conf, swaps = relabel_swaps(pts, conf, min_confidence)
-    res, diag = _lift_points(pts, conf, prior, solver, min_confidence, rate)
+    size = None if kp.width is None or kp.height is None else (kp.width, kp.height)
+    res, diag = _lift_points(pts, conf, prior, solver, min_confidence, rate, default_camera(camera, size),
+                             subject_height)
     return KeypointsReconstruction(kp, res, diag, rate, time.perf_counter() - t0, frames, pts, conf, swaps)
 
 
 def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None = None,
                       solver: ReconstructConfig | dict | None = None, feedback: bool = True,
                       min_confidence: float = 0.05, progress: bool = False,
-                      fps: float | None = None, detections=None) -> VideoReconstruction:
+                      fps: float | None = None, detections=None,
+                      camera: OrthographicCamera | PinholeCamera | None = None,
+                      subject_height: float | None = None) -> VideoReconstruction:
     """Track a video from its frame-1 initialisation, then reconstruct the 3D motion.
 
     Args:
@@ -216,6 +248,9 @@ def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None =
         fps: frame rate of a ``video`` array, recorded in the track (see :func:`~motionprior.track`).
         detections: optional 2D detections of every frame, favoured by the tracker (see
             :func:`~motionprior.track`).
+        camera: the camera model of the lift (:func:`default_camera`): by default a
+            :class:`~motionprior.PinholeCamera` of the frames' size, focal length and tilt
+            estimated. subject_height: the person's standing height, metres, where known.
 
     Returns:
         :class:`VideoReconstruction`.
@@ -233,7 +268,9 @@ def reconstruct_video(video, init, prior, tracker: TrackerConfig | dict | None =
     t1 = time.perf_counter()
     if progress:
         print(f"reconstruct: lifting {tr.num_frames} frames", flush=True)
-    res, diag = _lift_points(tr.points, tr.confidence, prior, solver, min_confidence, tr.fps)  # at the prior's rate, and back
+    size = None if tr.image_size is None else (int(tr.image_size[1]), int(tr.image_size[0]))
+    res, diag = _lift_points(tr.points, tr.confidence, prior, solver, min_confidence, tr.fps,
+                             default_camera(camera, size), subject_height)  # at the prior's rate, and back
     t2 = time.perf_counter()
     return VideoReconstruction(tr, res, res.joints3d.numpy(), res.joint_std.numpy(), tr.frames, diag,
                                (t1 - t0, t2 - t1))

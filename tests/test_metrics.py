@@ -72,3 +72,39 @@ def test_uncertainty_coverage_of_a_calibrated_gaussian():
     assert float(uncertainty_coverage(pred, true, std / 4)) < 0.5  # overconfident
     with pytest.raises(Exception, match="std of shape"):
         uncertainty_coverage(pred, true, std[:, :5])
+
+
+def _rotation(seed: int) -> torch.Tensor:
+    q, _ = torch.linalg.qr(torch.randn(3, 3, dtype=torch.float64, generator=torch.Generator().manual_seed(seed)))
+    return q * torch.sign(torch.det(q))
+
+
+def test_world_metrics_ignore_a_rotation_of_the_frame_and_see_the_trajectory():
+    from motionprior import metrics
+
+    g = torch.Generator().manual_seed(3)
+    T = 230
+    path = torch.cumsum(0.02 * torch.randn(T, 1, 3, dtype=torch.float64, generator=g), 0)
+    true = 0.3 * torch.randn(T, 20, 3, dtype=torch.float64, generator=g) + path
+    R = _rotation(4)
+    moved = 1.3 * true @ R.T + torch.tensor([1.0, -2.0, 5.0], dtype=torch.float64)
+    for fn in (metrics.wa_mpjpe, metrics.w_mpjpe):
+        assert float(fn(moved, true)) < 1e-9
+    assert float(metrics.root_translation_error(true @ R.T + 3.0, true)) < 1e-9
+    assert abs(float(metrics.bone_length_ratio(moved, true)) - 1.3) < 1e-9
+    # a trajectory that drifts counts in the world metrics, not in the per-frame P-MPJPE
+    drift = true + torch.linspace(0.0, 1.0, T, dtype=torch.float64)[:, None, None] * torch.tensor([1.0, 0.0, 0.0])
+    assert float(metrics.p_mpjpe(drift, true)) < 1e-9
+    assert float(metrics.wa_mpjpe(drift, true)) > 0.05 and float(metrics.w_mpjpe(drift, true)) > 0.1
+
+
+def test_jitter_and_foot_sliding_measure_their_units():
+    from motionprior import metrics
+
+    T = 40
+    still = torch.zeros(T, 20, 3, dtype=torch.float64)
+    assert float(metrics.jitter(still, 30.0)) == 0.0
+    cubic = still + (torch.arange(T, dtype=torch.float64) ** 3)[:, None, None] * torch.tensor([1e-3, 0.0, 0.0])
+    assert abs(float(metrics.jitter(cubic, 30.0)) / (6e-3 * 30 ** 3) - 1) < 1e-6   # d3/dt3 of t^3 is 6
+    slide = still + (0.004 * torch.arange(T, dtype=torch.float64))[:, None, None] * torch.tensor([1.0, 0.0, 0.0])
+    assert abs(float(metrics.foot_sliding(slide, still)) - 0.004) < 1e-12           # planted truth, 4 mm / frame

@@ -44,18 +44,22 @@ def test_reconstruct_video_tracks_and_lifts(prior, clip):
 
 
 def test_outputs_are_written_and_the_bvh_round_trips(prior, clip, tmp_path):
-    from motionprior.outputs import camera_to_world, write_outputs
+    from motionprior.outputs import write_outputs
 
     _, vid = clip
     res = mp.reconstruct_video(vid.frames, vid.points2d[0], prior)
     paths = write_outputs(tmp_path, res, vid.frames, fps=30.0)
-    for name in ("track_npz", "track_json", "motion_npz", "motion_json", "bvh", "overlay", "turntable", "summary", "preview"):
+    for name in ("track_npz", "track_json", "motion_npz", "motion_json", "bvh", "overlay", "turntable", "summary",
+                 "floor_plan", "preview"):
         assert paths[name].stat().st_size > 0, name
     z = np.load(paths["motion_npz"])
     back = mp.load_motion(paths["bvh"])
     assert back.num_frames == vid.num_frames
-    err = np.abs(back.joints - camera_to_world(z["joints3d"])).max()
+    err = np.abs(back.joints - z["joints_world"]).max()
     assert err < 1e-3, err
+    # the world joints are the camera-frame ones moved by the fitted camera's rotation and position
+    R, t = z["camera_rotation"], z["camera_translation"]
+    np.testing.assert_allclose((z["joints3d"] - t) @ R, z["joints_world"], atol=1e-5)
     # the rigid joints stay close to the reconstruction itself
     assert np.linalg.norm(z["joints3d"] - z["joints3d_raw"], axis=-1).mean() < 0.03
     doc = json.loads(paths["motion_json"].read_text())
@@ -286,8 +290,15 @@ def test_cli_lift_reads_a_videopose3d_dataset_file(prior, clip, tmp_path, capsys
     ckpt = prior.save(tmp_path / "prior.pt")
     assert cli(["lift", str(npz), "--prior", str(ckpt), "--out", str(tmp_path / "o"), "--quiet"]) == 2
     assert "name one with entry= (motionprior lift --entry)" in capsys.readouterr().err
-    assert cli(["lift", str(npz), "--prior", str(ckpt), "--out", str(tmp_path / "o"), "--entry", "a.mp4", "--fps", "24",
+    assert cli(["lift", str(npz), "--prior", str(ckpt), "--out", str(tmp_path / "p"), "--entry", "a.mp4", "--fps", "24",
                 "--quiet"]) == 0
+    # the file states the frame size: a pinhole camera by default, with absolute depth
+    pinhole = json.loads((tmp_path / "p" / "motion3d.json").read_text())["camera"]
+    assert pinhole["model"] == "pinhole" and pinhole["image_size"] == [200, 160]
+    assert np.load(tmp_path / "p" / "motion3d.npz")["joints3d_raw"][..., 2].min() > 0
+    # COCO results do not: the same lift needs the same (orthographic) camera for both
+    assert cli(["lift", str(npz), "--prior", str(ckpt), "--out", str(tmp_path / "o"), "--entry", "a.mp4", "--fps", "24",
+                "--camera", "orthographic", "--quiet"]) == 0
     json_file = tmp_path / "coco.json"
     json_file.write_text(json.dumps(rows))
     assert cli(["lift", str(json_file), "--prior", str(ckpt), "--out", str(tmp_path / "c"), "--fps", "24", "--quiet"]) == 0

@@ -1,8 +1,16 @@
 """Evaluate reconstruct() against baselines on held-out motion: ``python train/evaluate.py data=cmu``.
 
-Every held-out motion is rendered at a random camera (yaw 0-360 deg, scale, translation) in five
-variants (clean, 2 px noise, 20 % missing in runs, 5 % outliers, all three); the table of
-metrics is printed, written to TensorBoard and to a markdown file.
+Two protocols (``protocol=orthographic|real_camera``):
+
+* ``orthographic`` (the default): every held-out motion rendered by the paper's orthographic
+  camera (yaw 0-360 deg, scale, translation) in five variants (clean, 2 px noise, 20 % missing
+  in runs, 5 % outliers, all three);
+* ``real_camera``: clips of the held-out motions filmed by random static pinhole cameras (tilt,
+  height, focal length, distance; :mod:`motionprior.evaluation.real_camera`), clean, with a
+  detector's errors, and with its left/right swaps on top; the learned baselines trained on the
+  same training motions filmed by the same cameras with the same 2D errors.
+
+The table of metrics is printed, written to TensorBoard and to a markdown file.
 """
 
 from __future__ import annotations
@@ -91,15 +99,148 @@ def _methods(cfg, train, prior):
     return {m: makers[m]() for m in cfg.methods}
 
 
+def _real_methods(cfg, train, prior, variant: str) -> dict:
+    """name -> ``case -> (RealPrediction, seconds)`` for the real-camera protocol; the learned
+    baselines are trained with ``variant``'s 2D errors (and cached per kind of errors)."""
+    from motionprior.evaluation import methods as M
+    from motionprior.evaluation.real_camera import training_renderer
+
+    rc = ReconstructConfig(**OmegaConf.to_container(cfg.reconstruct, resolve=True))
+    real = cfg.real_camera
+    renderer = training_renderer(variant)
+    log = (lambda line: print(line, file=sys.stderr)) if cfg.progress else None
+
+    def cached(kind: str, settings: dict, train_fn, cls):
+        """A learned baseline, trained once per training set and settings when ``real_camera.cache``
+        names a folder (trained again if its file does not load)."""
+        if not real.cache:
+            return train_fn()
+        import hashlib
+        import json
+
+        key = json.dumps({"kind": kind, "errors": variant, "seed": int(cfg.seed), "fps": float(cfg.fps),
+                          "train": sorted(f"{m.name}:{m.num_frames}" for m in train), **settings}, sort_keys=True)
+        path = Path(real.cache) / f"{kind}_{variant}_{hashlib.sha256(key.encode()).hexdigest()[:12]}.pt"
+        if path.exists():
+            try:
+                return cls.load(path)
+            except Exception as e:  # noqa: BLE001 - a stale or broken cache entry is trained again
+                print(f"retraining {kind}: {path} did not load ({e})", file=sys.stderr)
+        model = train_fn()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        model.save(path)
+        return model
+
+    def tcn():
+        from motionprior.baselines.tcn_lifter import TCNLifter, train_tcn_lifter
+
+        settings = dict(epochs=int(real.tcn_epochs), channels=int(real.tcn_channels), blocks=int(real.tcn_blocks))
+        lifter = cached("tcn", settings, lambda: train_tcn_lifter(train, renderer, seed=int(cfg.seed), log=log,
+                                                                  **settings), TCNLifter)
+        return M.relative_lifter(lambda p, size: lifter.lift(p, size))
+
+    def mlp():
+        from motionprior.baselines import MLPLifter, train_mlp_lifter
+
+        epochs = int(real.mlp_epochs)
+        lifter = cached("mlp", {"epochs": epochs}, lambda: train_mlp_lifter(
+            train, epochs=epochs, seed=int(cfg.seed), renderer=renderer, log=log), MLPLifter)
+        return M.relative_lifter(lambda p, size: lifter.lift(p))
+
+    def nearest():
+        from motionprior.baselines import NearestSnippetLifter
+
+        nn = NearestSnippetLifter.from_motions(train)
+        return M.relative_lifter(lambda p, size: nn.lift(p))
+
+    def flat():
+        from motionprior.baselines import flat_lift
+
+        return M.relative_lifter(lambda p, size: flat_lift(p))
+
+    makers = {"ours": lambda: M.ours(prior, rc), "ours_fast": lambda: M.ours(prior, rc, **FAST),
+              "ours_orthographic": lambda: M.ours_orthographic(prior, rc),
+              "tcn": tcn, "mlp": mlp, "nearest": nearest, "flat": flat}
+    unknown = [m for m in real.methods if m not in makers]
+    if unknown:
+        raise ValueError(f"unknown real-camera method(s) {unknown}; expected some of {sorted(makers)}")
+    return makers
+
+
+def evaluate_real_camera(cfg: DictConfig, train, test, prior, writer=None) -> dict:
+    """The real-camera protocol: ``results[variant][method] -> RealScores``."""
+    from motionprior.errors import MotionPriorError
+    from motionprior.evaluation.real_camera import (REAL_VARIANTS, clips, markdown_table_real, render_camera_case,
+                                                     score_real)
+
+    real = cfg.real_camera
+    pieces = clips(test, int(real.clip_frames))
+    if not pieces:
+        raise ValueError(f"real_camera: no held-out clip of {real.clip_frames} frames")
+    keep = np.linspace(0, len(pieces) - 1, min(int(real.max_clips), len(pieces))).round().astype(int)
+    pieces = [pieces[i] for i in sorted(set(keep.tolist()))]
+    results: dict = {}
+    trained: dict = {}
+    for v_i, variant in enumerate(real.variants):
+        if variant not in REAL_VARIANTS:
+            raise ValueError(f"unknown real-camera variant {variant!r}; expected some of {list(REAL_VARIANTS)}")
+        rng = np.random.default_rng(int(cfg.seed) + 1000 * v_i)
+        cases = []
+        for m in pieces:
+            try:
+                cases.append(render_camera_case(m, variant, rng))
+            except MotionPriorError as e:  # a clip no camera of the protocol keeps in view
+                print(f"skipped {m.name}: {e}", file=sys.stderr)
+        # the swaps variant's learned baselines are trained with the swaps, the others with the
+        # detector's errors alone
+        errors = "p_swaps" if REAL_VARIANTS[variant][1] else "p_detector"
+        makers = _real_methods(cfg, train, prior, errors)
+        results[variant] = {}
+        for name in real.methods:
+            key = (name, errors) if name in ("tcn", "mlp") else (name, None)
+            if key not in trained:
+                trained[key] = makers[name]()
+            out = [trained[key](c) for c in cases]
+            results[variant][name] = score_real([o[0] for o in out], cases, sum(o[1] for o in out))
+            if cfg.progress:
+                s = results[variant][name]
+                print(f"{variant:<11} {name:<18} P-MPJPE {s.p_mpjpe:6.1f} (known f {s.p_mpjpe_known_focal:6.1f}) "
+                      f"WA-MPJPE {s.wa_mpjpe:6.1f} mm", file=sys.stderr)
+    table = markdown_table_real(results)
+    n = len(pieces)
+    header = (f"Real-camera protocol: {n} clips of up to {real.clip_frames} frames of the held-out motions, "
+              f"seed {cfg.seed}.\n\n")
+    return results, header + table
+
+
 def evaluate(cfg: DictConfig, writer=None) -> dict:
-    """Run the evaluation of ``cfg``; returns ``results[variant][method] -> Scores``."""
+    """Run the evaluation of ``cfg``; returns ``results[variant][method] -> Scores`` (or
+    ``RealScores`` with ``protocol=real_camera``)."""
     data = OmegaConf.to_container(cfg.data, resolve=True)
     motions = build_dataset(data["kind"], **data["options"])
     train, test = _split(cfg, motions)
-    test = sorted(test, key=lambda m: m.name)[: int(cfg.max_cases)]
+    held_out = sorted(test, key=lambda m: m.name)  # the real-camera protocol cuts all of them into clips
+    test = held_out[: int(cfg.max_cases)]
     test = [m.slice(0, int(cfg.max_frames)) for m in test if m.num_frames >= 11]
     print(f"train: {len(train)} motions; test: {len(test)} motions ({cfg.split} split)", file=sys.stderr)
     prior = _fit(train, OmegaConf.to_container(cfg.prior, resolve=True), float(cfg.fps))
+    if cfg.protocol == "real_camera":
+        results, table = evaluate_real_camera(cfg, train, held_out, prior, writer)
+        print(table)
+        atomic_write(cfg.table, lambda tmp: Path(tmp).write_text(table + "\n"))
+        if writer is not None:
+            writer.add_text("evaluation/real_camera", table, 0)
+            for variant, ms in results.items():
+                for name, s in ms.items():
+                    for field in ("p_mpjpe", "p_mpjpe_known_focal", "wa_mpjpe", "w_mpjpe", "rte", "pitch_error",
+                                  "focal_error", "bone_ratio", "fps"):
+                        value = getattr(s, field)
+                        if value == value:
+                            writer.add_scalar(f"real_camera/{field}/{variant}/{name}", value, 0)
+        print(f"table: {cfg.table}")
+        return results
+    if cfg.protocol != "orthographic":
+        raise ValueError(f"protocol must be orthographic or real_camera; got {cfg.protocol!r}")
     methods = _methods(cfg, train, prior)
     results: dict = {}
     for v_i, variant in enumerate(cfg.variants):

@@ -260,6 +260,29 @@ def _clips(motions: list[Motion], clip_frames: int) -> list[torch.Tensor]:
     return [c for c in clips if len(c)]
 
 
+def _render_with(clips: list[torch.Tensor], renderer, ref: torch.Tensor,
+                 rng) -> tuple[torch.Tensor, torch.Tensor]:
+    """:func:`_render` with the cameras and 2D errors of ``renderer`` (see
+    :data:`~motionprior.baselines.tcn_lifter.Renderer`); the targets at the scale the input is
+    normalised by, as there."""
+    feats, targets = [], []
+    for c in clips:
+        uv, cam, _ = renderer(c.to(torch.float64), rng)
+        rel = cam - cam[:, _PELVIS : _PELVIS + 1]
+        seen = torch.isfinite(uv).all(-1)
+        duv = (uv - uv[:, _PELVIS : _PELVIS + 1]).norm(dim=-1)
+        dxy = rel[..., :2].norm(dim=-1)
+        ok = seen & seen[:, _PELVIS : _PELVIS + 1] & (dxy > 0.05)
+        s_true = float(duv[ok].sum() / dxy[ok].sum()) if bool(ok.any()) else float("nan")
+        s_est = estimate_scale_batch(uv[None], ref)[0]
+        if not (torch.isfinite(s_est) and s_est > 0 and math.isfinite(s_true)):
+            continue
+        f, _ = lift_features(uv / s_est)
+        feats.append(f)
+        targets.append(rel * (s_true / s_est))
+    return torch.cat(feats).float(), torch.cat(targets).float()
+
+
 def _render(clips: list[torch.Tensor], cfg: MLPTrainConfig, ref: torch.Tensor,
             gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
     """One random camera per clip -> ``(features (N, J, 3), targets (N, J, 3))`` over all frames."""
@@ -294,7 +317,7 @@ def _standardise(x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 def train_mlp_lifter(motions: list[Motion], *, epochs: int = 3, seed: int = 0,
-                     batch_size: int = 256, width: int = 1024, log=None, **options) -> MLPLifter:
+                     batch_size: int = 256, width: int = 1024, log=None, renderer=None, **options) -> MLPLifter:
     """Train an :class:`MLPLifter` on motions rendered from random cameras.
 
     Args:
@@ -304,6 +327,9 @@ def train_mlp_lifter(motions: list[Motion], *, epochs: int = 3, seed: int = 0,
             left untouched (everything runs inside ``torch.random.fork_rng``).
         batch_size, width: see :class:`MLPTrainConfig`; further fields of it by keyword.
         log: optional ``callable(str)`` for a line per epoch.
+        renderer: optional cameras and 2D errors of the training clips instead of the built-in
+            orthographic ones (a :data:`~motionprior.baselines.tcn_lifter.Renderer`, e.g. the
+            real-camera protocol's :func:`~motionprior.evaluation.real_camera.training_renderer`).
 
     Returns:
         the trained lifter, in eval mode. About a minute on one CPU thread for ~50k frames with
@@ -326,7 +352,14 @@ def train_mlp_lifter(motions: list[Motion], *, epochs: int = 3, seed: int = 0,
         torch.manual_seed(cfg.seed)
         gen = torch.Generator().manual_seed(cfg.seed)
         model = MLPLifter(cfg.width, cfg.num_blocks, cfg.dropout, ref_lengths=ref)
-        feats, targets = _render(clips, cfg, ref, gen)
+        rng = None
+        if renderer is not None:
+            import numpy as np
+
+            rng = np.random.default_rng(cfg.seed)
+        render = (lambda: _render(clips, cfg, ref, gen)) if renderer is None else (
+            lambda: _render_with(clips, renderer, ref.to(torch.float64), rng))
+        feats, targets = render()
         model.in_mean, model.in_std = _standardise(feats)
         model.out_mean, model.out_std = _standardise(targets)
         steps_per_epoch = max(1, len(feats) // cfg.batch_size)
@@ -337,7 +370,7 @@ def train_mlp_lifter(motions: list[Motion], *, epochs: int = 3, seed: int = 0,
         for epoch in range(cfg.epochs):
             t0 = time.perf_counter()
             if epoch > 0:
-                feats, targets = _render(clips, cfg, ref, gen)
+                feats, targets = render()
             order = torch.randperm(len(feats), generator=gen)
             total = 0.0
             for k in range(steps_per_epoch):

@@ -9,21 +9,23 @@ from dataclasses import replace
 import numpy as np
 import torch
 
+from ..camera.models import FittedCamera, OrthographicCamera, PinholeCamera
 from ..errors import MotionPriorError
 from ..skeleton import JOINT_NAMES, NUM_JOINTS
-from .config import ReconstructConfig
-from .frame_rate import resample_points, slot_points, to_input_rate
 from .bones import fix_bone_lengths
+from .config import ReconstructConfig
 from .contact import gaussian_smooth
-from .image_detail import restore_image_detail
 from .exact import chosen_point_variance
-from .outliers import temporal_outliers
+from .frame_rate import resample_points, slot_points, to_input_rate
+from .image_detail import restore_image_detail
 from .parallel import map_parts, window_parts
-from .posterior import derived, prior_tensors
-from .proportions import MIN_FRAMES, bone_factors, prior_bone_lengths, rescale_bones
+from .proportions import rescale_bones
 from .result import Reconstruction
 from .solver import resolve_snippets, solve_snippets
 from .stitch import align_depths, blend, camera_points, choose_hypotheses, transition_costs
+from .windows import Prepared, cut_windows, outlier_priors, prepare, window_starts, windowed
+
+__all__ = ["MIN_BODY_PX", "cut_windows", "outlier_priors", "reconstruct", "window_starts", "windowed"]
 
 
 #: A body narrower and shorter than this (pixels) in every frame cannot be lifted; below it the
@@ -70,56 +72,16 @@ def _validate(points2d, confidence, prior) -> tuple[torch.Tensor, torch.Tensor, 
     return pts, mask, conf
 
 
-def outlier_priors(confidence: torch.Tensor, cfg: ReconstructConfig) -> torch.Tensor | None:
-    """Each point's prior outlier probability ``(T, J)`` from its confidence ``(T, J)``.
-
-    A point of confidence ``c`` is an inlier with prior probability ``c * (1 - outlier_rate)``,
-    so a detector's unsure point is given up more readily when the motion disagrees with it,
-    yet counts in full when it agrees (the inlier probability is the posterior's). ``None``
-    (the scalar ``outlier_rate`` everywhere) where every confidence is 0 or 1, or without the
-    outlier process (``robust=False`` or ``outlier_rate=0``: confidence is then a mask only).
-    """
-    if not cfg.robust or cfg.outlier_rate <= 0 or bool(((confidence == 0) | (confidence == 1)).all()):
-        return None
-    return torch.where(confidence > 0, 1.0 - confidence * (1.0 - cfg.outlier_rate),
-                       torch.full_like(confidence, cfg.outlier_rate))
-
-
-def window_starts(num_frames: int, length: int, stride: int) -> torch.Tensor:
-    """Starts of the snippets: every ``stride`` frames, plus one ending at the last frame."""
-    if num_frames <= length:
-        return torch.zeros(1, dtype=torch.long)
-    starts = list(range(0, num_frames - length + 1, stride))
-    if starts[-1] != num_frames - length:
-        starts.append(num_frames - length)
-    return torch.tensor(starts)
-
-
-def windowed(x: torch.Tensor, starts: torch.Tensor, length: int) -> torch.Tensor:
-    """Per-frame values ``(T, J, ...)`` as windows ``(N, L*J, ...)`` starting at ``starts (N,)``."""
-    idx = starts[:, None] + torch.arange(length)[None]                  # (N, L)
-    return x[idx].reshape(len(starts), -1, *x.shape[2:])
-
-
-def cut_windows(points: torch.Tensor, mask: torch.Tensor, length: int, stride: int):
-    """Cut ``(T, J, 2)`` points and their ``(T, J)`` mask into overlapping windows.
-
-    Returns:
-        ``(starts (N,), y (N, L*J, 2), mask (N, L*J))``; missing points of ``y`` are 0.
-    """
-    starts = window_starts(points.shape[0], length, stride)
-    m, y = windowed(mask, starts, length), windowed(points, starts, length)
-    return starts, torch.where(m[..., None], y, torch.zeros_like(y)), m
-
-
 def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | None = None,
-                fps: float | None = None, **options) -> Reconstruction:
+                fps: float | None = None, camera: OrthographicCamera | PinholeCamera | None = None,
+                subject_height: float | None = None, **options) -> Reconstruction:
     """Lift 2D body points to 3D with the snippet prior (MAP of paper eq. 2 per snippet, stitched).
 
     Args:
         points2d: ``(T, J, 2)`` pixels (u right, v down), ``J = 20`` in
             :data:`~motionprior.JOINT_NAMES` order; NaN marks a missing point. Any ``T >= 1``:
             a sequence shorter than a snippet is padded with missing frames and reconstructed.
+            Points outside the image are allowed.
         prior: a :class:`~motionprior.SnippetPrior` on the CPU (the solves run there in
             float64; points on another device are copied).
         confidence: optional ``(T, J)`` in [0, 1]; 0 means missing. With the outlier process
@@ -130,20 +92,47 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
             they are; another rate is brought to the prior's for the lift (a snippet covers a
             fixed time) and the result back to the input's ``T`` frames
             (:mod:`~motionprior.reconstruct.frame_rate`).
+        camera: ``None`` or :class:`~motionprior.camera.OrthographicCamera`: the paper's
+            orthographic camera with the config's (or the camera's) known tilt. A
+            :class:`~motionprior.camera.PinholeCamera`: perspective, with the focal length and
+            the tilt it leaves ``None`` estimated for the sequence
+            (:mod:`~motionprior.reconstruct.pinhole`); ``joints3d`` then has absolute depth.
+        subject_height: with a pinhole camera, the person's standing height in metres
+            (0.5-2.5), which fixes the absolute size (default: the prior's body-size
+            distribution given the image).
 
     Returns:
-        :class:`Reconstruction`, ``joints3d`` ``(T, J, 3)`` metres in the camera frame.
+        :class:`Reconstruction`, ``joints3d`` ``(T, J, 3)`` metres in the camera frame and
+        ``camera`` the :class:`~motionprior.camera.FittedCamera` (``res.world_joints()`` is
+        ``joints3d`` in its world frame).
 
     Example:
         >>> import motionprior as mp                                       # doctest: +SKIP
         >>> prior = mp.SnippetPrior.load("prior.pt")                       # doctest: +SKIP
-        >>> res = mp.reconstruct(points2d, prior)                          # doctest: +SKIP
-        >>> res.joints3d.shape                                             # doctest: +SKIP
-        torch.Size([120, 20, 3])
+        >>> res = mp.reconstruct(points2d, prior, camera=mp.PinholeCamera((1920, 1080)))  # doctest: +SKIP
+        >>> res.joints3d.shape, res.camera.focal                           # doctest: +SKIP
+        (torch.Size([120, 20, 3]), 1874.2)
     """
     cfg = replace(config or ReconstructConfig(), **options) if options else (config or ReconstructConfig())
+    if camera is not None and not isinstance(camera, (OrthographicCamera, PinholeCamera)):
+        raise MotionPriorError(f"camera must be a motionprior.OrthographicCamera or PinholeCamera (or None); "
+                               f"got {type(camera).__name__}")
+    if isinstance(camera, OrthographicCamera):
+        if subject_height is not None:
+            raise MotionPriorError("subject_height needs a PinholeCamera: an orthographic lift has no absolute size")
+        tilt = {k: v for k, v in (("pitch", camera.pitch), ("roll", camera.roll)) if v is not None}
+        cfg = replace(cfg, **tilt) if tilt else cfg
+        camera = None
+    if isinstance(camera, PinholeCamera):
+        from .perspective import check_camera_config, check_subject_height
+
+        check_camera_config(cfg, camera)
+        subject_height = check_subject_height(subject_height)
+    elif subject_height is not None:
+        raise MotionPriorError("subject_height needs a PinholeCamera: an orthographic lift has no absolute size")
     pts, mask, conf = _validate(points2d, confidence, prior)
     prior_fps = float(prior.layout.fps)
+    lift = lambda p, m, c: _lift(p, m, c, prior, cfg, camera, subject_height)
     if fps is not None:
         if isinstance(fps, bool) or not isinstance(fps, numbers.Real) or not math.isfinite(fps) or fps <= 0:
             raise MotionPriorError(f"fps must be a positive number of frames per second; got {fps!r}")
@@ -154,39 +143,27 @@ def reconstruct(points2d, prior, confidence=None, config: ReconstructConfig | No
             if not mask.any():
                 raise MotionPriorError(f"no 2D point is observed in two neighbouring frames, so none survives "
                                        f"resampling from {fps} to the prior's {prior_fps} frames/s")
-            return to_input_rate(_lift(pts, mask, conf, prior, cfg), T, float(fps))
-    return _lift(pts, mask, conf, prior, cfg)
+            return to_input_rate(lift(pts, mask, conf), T, float(fps))
+    return lift(pts, mask, conf)
 
 
 def _lift(pts: torch.Tensor, mask: torch.Tensor, conf: torch.Tensor | None, prior,
-          cfg: ReconstructConfig) -> Reconstruction:
+          cfg: ReconstructConfig, camera: PinholeCamera | None = None,
+          subject_height: float | None = None) -> Reconstruction:
     """:func:`reconstruct` of validated points at the prior's frame rate."""
-    T = pts.shape[0]
-    L = prior.layout.length
-    T_pad = max(T, L)
-    if T_pad > T:  # too short for one snippet: the missing frames are left to the prior
-        pts = torch.cat([pts, torch.full((T_pad - T, NUM_JOINTS, 2), float("nan"), dtype=pts.dtype)])
-        mask = torch.cat([mask, torch.zeros(T_pad - T, NUM_JOINTS, dtype=torch.bool)])
-        conf = None if conf is None else torch.cat([conf, torch.zeros(T_pad - T, NUM_JOINTS, dtype=conf.dtype)])
-    pt, mom, st = prior_tensors(prior, cfg.exact_dim)
-    observed = pts
-    screened = mask
-    if cfg.robust and cfg.outlier_screen > 0:
-        screened = mask & ~temporal_outliers(pts, mask, cfg.outlier_screen)
-    factors = torch.ones(NUM_JOINTS, dtype=torch.float64)
-    adapt = cfg.adapt_proportions and T >= MIN_FRAMES
-    if adapt:
-        factors, ref = bone_factors(pts, screened, derived(prior, "bone_lengths", prior_bone_lengths), quantile=cfg.proportion_quantile,
-                                    max_factor=cfg.max_bone_factor, tolerance=cfg.proportion_tolerance,
-                                    noise=cfg.sigma)
-        seen = torch.where(mask[..., None], pts, torch.full_like(pts, float("nan")))
-        pts = rescale_bones(seen, 1.0 / factors, ref, anchors=screened)  # suspects drag no child
-    starts, y, m = cut_windows(pts, mask, L, cfg.stride)
-    w0 = None if screened is mask else cut_windows(pts, screened, L, cfg.stride)[2]
-    rate = None if conf is None else outlier_priors(conf, cfg)
-    if rate is not None:
-        rate = windowed(rate, starts, L)
-    hyp = solve_snippets(prior, pt, y, m, cfg, mom=mom, st=st, weights0=w0, outlier_prior=rate)
+    prep = prepare(pts, mask, conf, prior, cfg)
+    if camera is not None:
+        from .pinhole import lift_pinhole
+
+        return lift_pinhole(prep, prior, cfg, camera, subject_height)
+    return _lift_orthographic(prep, prior, cfg)
+
+
+def _lift_orthographic(prep: Prepared, prior, cfg: ReconstructConfig) -> Reconstruction:
+    """The paper's lift: orthographic windows, stitched with their depth offsets aligned."""
+    T, T_pad, L = prep.num_frames, prep.padded, prior.layout.length
+    pt, st, starts, y = prep.pt, prep.st, prep.starts, prep.y
+    hyp = solve_snippets(prior, pt, y, prep.m, cfg, mom=prep.mom, st=st, weights0=prep.w0, outlier_prior=prep.rate)
     N, H = hyp.theta.shape
     ar = torch.arange(N)
     snip = hyp.snippet.reshape(N, H, L, NUM_JOINTS, 3)
@@ -207,16 +184,16 @@ def _lift(pts: torch.Tensor, mask: torch.Tensor, conf: torch.Tensor | None, prio
     chosen[..., 2] += z[:, None, None]
     var = torch.cat(map_parts(lambda p: chosen_point_variance(pt, st, comp[p], w_path[p], th_path[p], s_n[p],
                                                               off_path[p], cfg.sigma, cfg.pitch, cfg.roll),
-                              window_parts(N, cfg.workers, pts.device))).reshape(N, L, NUM_JOINTS)
+                              window_parts(N, cfg.workers, y.device))).reshape(N, L, NUM_JOINTS)
     var = var * (s_n / s_ref)[:, None, None] ** 2
     joints, joint_var = blend(chosen, starts, T_pad, var)
     inlier, _ = blend(w_path.reshape(N, L, NUM_JOINTS), starts, T_pad)
     joints = joints - torch.tensor([0.0, 0.0, float(joints[:, 0, 2].mean())], dtype=joints.dtype)
-    if adapt:
-        joints = rescale_bones(joints, factors, ref)
+    if prep.adapt:
+        joints = rescale_bones(joints, prep.factors, prep.ref)
     detail = None
     if cfg.restore_detail:
-        joints, detail = restore_image_detail(joints, observed, mask, inlier, float(s_ref),
+        joints, detail = restore_image_detail(joints, prep.observed, prep.mask, inlier, float(s_ref),
                                               cfg.detail_band_s * prior.layout.fps)
     if cfg.smooth_s > 0:
         joints = gaussian_smooth(joints, cfg.smooth_s * prior.layout.fps)
@@ -227,7 +204,8 @@ def _lift(pts: torch.Tensor, mask: torch.Tensor, conf: torch.Tensor | None, prio
         joints = fix_bone_lengths(joints[:T], joint_var[:T])
     contacts = None
     if cfg.ground_contact and T >= 3:
-        joints, contacts = _ground_contact(joints[:T], prior.layout.fps, cfg)
+        up = world_to_camera_up(cfg.pitch, cfg.roll)
+        joints, contacts = ground_contact(joints[:T], prior.layout.fps, cfg, up)
     obj = hyp.objective[ar, path]
     return Reconstruction(
         joints3d=joints[:T].float(), joint_std=joint_var[:T].sqrt().float(),
@@ -235,22 +213,39 @@ def _lift(pts: torch.Tensor, mask: torch.Tensor, conf: torch.Tensor | None, prio
         window_starts=starts, component=comp,
         responsibilities=hyp.responsibilities[ar, path], inlier_prob=inlier[:T].float(),
         snippet_log_posterior=obj, log_posterior=float(obj.sum()), contacts=contacts,
-        fps=float(prior.layout.fps), config=cfg, bone_factors=factors.float(), detail=detail)
+        fps=float(prior.layout.fps), config=cfg, bone_factors=prep.factors.float(), detail=detail,
+        camera=FittedCamera("orthographic", float(cfg.pitch), float(cfg.roll)))
 
 
-def _ground_contact(joints: torch.Tensor, fps: float, cfg: ReconstructConfig):
-    """Detect foot contacts, remove the rigid slip along the line of sight and (``fix_sliding``)
-    the sliding of planted feet."""
+def world_to_camera_up(pitch: float, roll: float) -> torch.Tensor:
+    """``(3,)`` float64: the world's up direction in the camera frame of a camera tilted by
+    ``pitch`` and ``roll`` (radians)."""
     from ..camera import world_to_camera
+
+    return world_to_camera(torch.zeros((), dtype=torch.float64), pitch, roll)[:, 1]
+
+
+def ground_contact(joints: torch.Tensor, fps: float, cfg: ReconstructConfig, up: torch.Tensor,
+                   along_rays: bool = False):
+    """Detect foot contacts, remove the rigid slip along the line of sight and (``fix_sliding``)
+    the sliding of planted feet.
+
+    With ``along_rays`` (a pinhole camera), the slip in depth is removed by scaling each frame
+    about the camera centre to the corrected depth of its body (so its image stays fitted)
+    instead of shifting it along the optical axis."""
     from .contact import detect_contacts, remove_slip
     from .footlock import lock_feet
 
-    up = world_to_camera(torch.zeros((), dtype=joints.dtype), cfg.pitch, cfg.roll) @ torch.tensor(
-        [0.0, 1.0, 0.0], dtype=joints.dtype)
+    up = up.to(joints.dtype)
     contacts = detect_contacts(joints, fps, up=up, smooth_s=cfg.contact_speed_smooth,
                                hysteresis=cfg.contact_hysteresis)
-    fixed = remove_slip(joints, contacts, fps, up=up, smooth=cfg.contact_smooth, fix_sliding=cfg.fix_sliding,
-                        slide_smooth=cfg.slide_smooth, slide_ridge=0.0).joints
+    slip = remove_slip(joints, contacts, fps, up=up, smooth=cfg.contact_smooth, fix_sliding=cfg.fix_sliding,
+                       slide_smooth=cfg.slide_smooth, slide_ridge=0.0)
+    fixed = slip.joints
+    if along_rays:
+        depth = joints[..., 2].mean(1)                                   # (T,) the body's depth
+        ratio = ((depth + slip.depth_offset.to(joints.dtype)) / depth).clamp_min(0.5)
+        fixed = joints * ratio[:, None, None] + slip.slide_offset.to(joints.dtype)[:, None, :]
     if cfg.lock_feet:
         fixed = lock_feet(fixed, contacts, fps, up=up, blend=cfg.lock_blend)
     return fixed.to(joints.dtype), contacts

@@ -28,19 +28,22 @@ def fit_scale_offset(q: torch.Tensor, y: torch.Tensor, w: torch.Tensor) -> tuple
     return s, ym - s[..., None] * qm
 
 
-def _yaw_parts(x: torch.Tensor, pitch, roll) -> torch.Tensor:
-    """``(3, ..., P, 2)``: unit-scale projections ``a, b, g`` with ``q(theta) = cos a + sin b + g``."""
-    T = tilt_matrix(pitch, roll, dtype=x.dtype, device=x.device) @ torch.diag(
-        torch.tensor([1.0, -1.0, -1.0], dtype=x.dtype, device=x.device))
+def _yaw_parts(x: torch.Tensor, pitch, roll, tilt: torch.Tensor | None = None) -> torch.Tensor:
+    """``(3, ..., P, 2)``: unit-scale projections ``a, b, g`` with ``q(theta) = cos a + sin b + g``
+    (``tilt``: ``(3, 3)``, or ``(B, 3, 3)`` for ``x (B, P, 3)``, instead of ``pitch, roll``)."""
+    T = tilt_matrix(pitch, roll, dtype=x.dtype, device=x.device) if tilt is None else tilt.to(x)
+    T = T @ torch.diag(torch.tensor([1.0, -1.0, -1.0], dtype=x.dtype, device=x.device))
     A = torch.diag(torch.tensor([1.0, 0.0, 1.0], dtype=x.dtype, device=x.device))
     Bm = torch.tensor([[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]], dtype=x.dtype, device=x.device)
     E = torch.diag(torch.tensor([0.0, 1.0, 0.0], dtype=x.dtype, device=x.device))
-    mats = torch.stack([(T @ A)[:2], (T @ Bm)[:2], (T @ E)[:2]])             # (3, 2, 3)
+    mats = torch.stack([(T @ A)[..., :2, :], (T @ Bm)[..., :2, :], (T @ E)[..., :2, :]])   # (3, [B,] 2, 3)
+    if mats.dim() == 4:
+        return torch.einsum("fbik,bpk->fbpi", mats, x)
     return torch.einsum("fik,...pk->f...pi", mats, x)
 
 
 def refine_yaw(x: torch.Tensor, y: torch.Tensor, w: torch.Tensor, theta: torch.Tensor, half_width: float,
-               steps: int = 33, pitch: float = 0.0, roll: float = 0.0):
+               steps: int = 33, pitch: float = 0.0, roll: float = 0.0, tilt: torch.Tensor | None = None):
     """The best yaw on a grid of ``steps`` values within ``+-half_width`` of ``theta``, each with
     its least-squares scale and offset; returns ``(theta (B,), scale (B,), offset (B, 2))``.
 
@@ -50,8 +53,10 @@ def refine_yaw(x: torch.Tensor, y: torch.Tensor, w: torch.Tensor, theta: torch.T
 
     Args:
         x: ``(B, P, 3)`` snippets, metres, world frame; y: ``(B, P, 2)`` pixels; w: ``(B, P)``.
+        tilt: ``(3, 3)`` or ``(B, 3, 3)``, used instead of ``pitch, roll`` (a pinhole
+            camera's per-window views).
     """
-    parts = _yaw_parts(x, pitch, roll)                                     # (3, B, P, 2)
+    parts = _yaw_parts(x, pitch, roll, tilt)                                    # (3, B, P, 2)
     wsum = w.sum(-1).clamp_min(1e-12)
     mean = lambda t: (w[..., None] * t).sum(-2) / wsum[..., None]           # (..., B, 2)
     yc = y - mean(y)[:, None]

@@ -195,7 +195,8 @@ def _subtract_low_weight(img, Emu, mumu, Pu, E, means, w, low) -> None:
 
 
 def image_terms(pt: PriorTensors, st: SubspaceTensors, y: torch.Tensor, w: torch.Tensor, theta: torch.Tensor,
-                scale: torch.Tensor, offset: torch.Tensor, pitch: float = 0.0, roll: float = 0.0) -> ImageTerms:
+                scale: torch.Tensor, offset: torch.Tensor, pitch: float = 0.0, roll: float = 0.0,
+                tilt: torch.Tensor | None = None) -> ImageTerms:
     """:class:`ImageTerms` of ``B`` batch elements (arguments as in :func:`exact_posteriors`).
 
     Every sum over points comes from the precomputed moments of :class:`SubspaceTensors`
@@ -205,7 +206,7 @@ def image_terms(pt: PriorTensors, st: SubspaceTensors, y: torch.Tensor, w: torch
     B, P = w.shape
     y, w = y.to(dt), effective_weights(w.to(dt))
     s = scale.to(dt)
-    Pu = projection_matrix(theta.to(dt), torch.ones_like(s), pitch, roll)            # (B, 2, 3)
+    Pu = projection_matrix(theta.to(dt), torch.ones_like(s), pitch, roll, tilt=tilt)  # (B, 2, 3)
     PtP = torch.einsum("bik,bil->bkl", Pu, Pu)
     E = st.E
     img = torch.einsum("bkl,klde->bde", PtP, st.EE)                                  # (B, d, d)
@@ -246,7 +247,8 @@ def component_posteriors(st: SubspaceTensors, terms: ImageTerms, comps: torch.Te
 
 def exact_posteriors(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor, y: torch.Tensor,
                      w: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor,
-                     sigma: float, pitch: float = 0.0, roll: float = 0.0) -> ExactPosterior:
+                     sigma: float, pitch: float = 0.0, roll: float = 0.0,
+                     tilt: torch.Tensor | None = None) -> ExactPosterior:
     """Posterior means and evidences of components ``comps`` under their dense covariances:
     :func:`image_terms`, then :func:`component_posteriors`.
 
@@ -269,11 +271,12 @@ def exact_posteriors(pt: PriorTensors, st: SubspaceTensors, comps: torch.Tensor,
             noise variance is ``sigma^2 / w`` (weights within :data:`WEIGHT_TOL` of 1 count as 1).
         theta, scale: ``(B,)`` radians, pixels per metre; offset ``(B, 2)`` pixels.
         sigma: inlier noise, pixels.
+        pitch, roll: camera tilt, radians; tilt: ``(3, 3)`` or ``(B, 3, 3)`` used instead.
 
     Returns:
         :class:`ExactPosterior`.
     """
-    return component_posteriors(st, image_terms(pt, st, y, w, theta, scale, offset, pitch, roll), comps, sigma)
+    return component_posteriors(st, image_terms(pt, st, y, w, theta, scale, offset, pitch, roll, tilt), comps, sigma)
 
 
 def exact_point_variance(st: SubspaceTensors, chol: torch.Tensor) -> torch.Tensor:
@@ -293,7 +296,8 @@ def exact_point_variance(st: SubspaceTensors, chol: torch.Tensor) -> torch.Tenso
 
 def chosen_point_variance(pt: PriorTensors, st: SubspaceTensors, comp: torch.Tensor, w: torch.Tensor,
                           theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor, sigma: float,
-                          pitch: float = 0.0, roll: float = 0.0, chunk: int = 32) -> torch.Tensor:
+                          pitch: float = 0.0, roll: float = 0.0, chunk: int = 32,
+                          tilt: torch.Tensor | None = None) -> torch.Tensor:
     """Posterior variance per point, ``(B, P)`` m^2, of one component per batch element.
 
     Example:
@@ -311,6 +315,8 @@ def chosen_point_variance(pt: PriorTensors, st: SubspaceTensors, comp: torch.Ten
             ``(B, 2)``: the camera and weights of the exact E-step that chose ``comp``.
     """
     y = torch.zeros(*w.shape, 2, dtype=pt.means.dtype)  # the covariance does not depend on y
+    part = lambda c: None if tilt is None or tilt.dim() == 2 else tilt[c]
     return torch.cat([exact_point_variance(st, exact_posteriors(
-        pt, st, comp[c, None], y[c], w[c], theta[c], scale[c], offset[c], sigma, pitch, roll).chol[:, 0])
+        pt, st, comp[c, None], y[c], w[c], theta[c], scale[c], offset[c], sigma, pitch, roll,
+        tilt if part(c) is None else part(c)).chol[:, 0])
         for c in chunks(comp.shape[0], chunk)])

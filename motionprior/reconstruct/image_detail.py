@@ -67,15 +67,20 @@ class DetailGains:
 
 
 def restore_image_detail(joints: torch.Tensor, points: torch.Tensor, mask: torch.Tensor,
-                         inlier: torch.Tensor, scale: float, band: float = 4.0) -> tuple[torch.Tensor, DetailGains]:
+                         inlier: torch.Tensor, scale: float | None, band: float = 4.0, *,
+                         focal: float | None = None, center=None) -> tuple[torch.Tensor, DetailGains]:
     """Add back the image residual of a lift, band by band, as far as the input's noise allows.
 
     Args:
         joints: ``(T, J, 3)`` metres, camera frame (x right, y down, z away).
         points: ``(T, J, 2)`` the 2D it was lifted from, pixels; mask: ``(T, J)`` bool, observed.
         inlier: ``(T, J)`` inlier probability of every point; points under 0.5 count as unseen.
-        scale: pixels per metre of the lift.
+        scale: pixels per metre of the lift (an orthographic camera).
         band: std of the Gaussian that separates the slow band, frames.
+        focal, center: a pinhole camera's focal length and principal point, pixels, instead of
+            ``scale``: the joints are projected in perspective, and a point's residual is
+            given back at its own depth (``z / f`` metres per pixel, so its image moves by the
+            residual and its depth stays).
 
     Returns:
         ``(joints (T, J, 3), DetailGains)``: only ``x, y`` change. The slow band is spread over
@@ -98,7 +103,13 @@ def restore_image_detail(joints: torch.Tensor, points: torch.Tensor, mask: torch
     seen = mask & (inlier > 0.5)
     w = seen.to(dt)[..., None]
     obs = torch.where(mask[..., None], points.to(dt), torch.zeros_like(joints[..., :2]))
-    xy = scale * joints[..., :2]
+    if focal is None:
+        xy, px_per_m = scale * joints[..., :2], scale
+    else:
+        from ..camera.pinhole import perspective_project
+
+        xy = perspective_project(joints, focal, center)
+        px_per_m = focal / joints[..., 2:].clamp_min(1e-3)
     # the residual up to each frame's translation (the lift's own offsets are per snippet)
     offset = ((obs - xy) * w).sum(1, keepdim=True) / w.sum(1, keepdim=True).clamp_min(1e-9)
     resid = torch.where(seen[..., None], obs - xy - offset, torch.zeros_like(xy))
@@ -112,7 +123,7 @@ def restore_image_detail(joints: torch.Tensor, points: torch.Tensor, mask: torch
     if bool(seen.any()) and math.isfinite(noise):
         g_slow, g_fast = _wiener_gain(slow[seen], noise, share_slow), _wiener_gain(fast[seen], noise, share_fast)
     out = joints.clone()
-    out[..., :2] += (g_slow * slow + g_fast * fast) / scale
+    out[..., :2] += (g_slow * slow + g_fast * fast) / px_per_m
     return out, DetailGains(noise, g_slow, g_fast)
 
 

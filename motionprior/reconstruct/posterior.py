@@ -241,7 +241,8 @@ def _subtract_missing(pt, Pu, comps, missing, r0, MM, Mmu, mumu) -> None:
 def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask: torch.Tensor,
                       theta, scale, offset, sigma: float, pitch: float = 0.0, roll: float = 0.0,
                       comps: torch.Tensor | None = None,
-                      rank: int | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+                      rank: int | None = None, tilt: torch.Tensor | None = None
+                      ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Fast E-step: the coefficient posterior of every (snippet, component) with one leftover
     variance per pair, its mean over the observed points, so every sum over points becomes a
     precomputed moment (minus the missing points' share).
@@ -251,6 +252,7 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
         comps: optional ``(B, C)`` components to evaluate; ``None`` means all ``K``.
         rank: solve in the leading ``rank`` directions of each component only, the others
             joining the leftover variance (a cheap screen; ``None`` uses all ``r``).
+        tilt: ``(3, 3)`` or ``(B, 3, 3)`` camera tilt used instead of ``pitch, roll``.
 
     Returns:
         ``(coeff (B, C, r), log_evidence (B, C), leftover (B, C))``, the leftover variance in
@@ -264,7 +266,7 @@ def moment_posteriors(pt: PriorTensors, mom: PriorMoments, y: torch.Tensor, mask
     R = pt.variances.shape[1]
     r0 = R if rank is None else max(1, min(int(rank), R))
     y, m = y.to(dt), mask.to(dt)
-    Pu = projection_matrix(theta.to(dt), torch.ones_like(scale, dtype=dt), pitch, roll)   # (B, 2, 3)
+    Pu = projection_matrix(theta.to(dt), torch.ones_like(scale, dtype=dt), pitch, roll, tilt=tilt)   # (B, 2, 3)
     s = scale.to(dt)
     pf = torch.einsum("bik,bil->bkl", Pu, Pu).reshape(B, 9)                              # PtP, (B, 9)
     rows_b = torch.arange(B)[:, None]

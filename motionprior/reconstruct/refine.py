@@ -10,14 +10,15 @@ from .config import ReconstructConfig
 
 def refine_map(prior, x: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor,
                y: torch.Tensor, mask: torch.Tensor, out_std: torch.Tensor, cfg: ReconstructConfig,
-               steps: int, rate: torch.Tensor | None = None):
+               steps: int, rate: torch.Tensor | None = None, tilt: torch.Tensor | None = None):
     """Adam on ``-(log p(y | x, camera) + log p(x))`` for every batch element at once.
 
     Args:
         x: ``(B, P, 3)`` initial snippets (world canonical frame, metres).
         theta, scale: ``(B,)``; offset: ``(B, 2)``; y: ``(B, P, 2)``; mask: ``(B, P)``.
         out_std: ``(B,)`` outlier std, pixels; rate: ``(B, P)`` per-point outlier priors
-            (``cfg.outlier_rate`` when ``None``).
+            (``cfg.outlier_rate`` when ``None``); tilt: ``(B, 3, 3)`` per-element camera tilts
+            (default: the config's ``pitch, roll``).
 
     Returns:
         ``(x, theta, scale, offset, objective (B,))`` after ``steps`` steps, detached.
@@ -36,9 +37,9 @@ def refine_map(prior, x: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor,
     ])
     for _ in range(steps):
         opt.zero_grad()
-        loss = -objective(prior, x, y, mask, th, log_s.exp(), v, cfg, out_std, rate).sum()
+        loss = -objective(prior, x, y, mask, th, log_s.exp(), v, cfg, out_std, rate, tilt=tilt).sum()
         loss.backward()
         opt.step()
     with torch.no_grad():
-        obj = objective(prior, x, y, mask, th, log_s.exp(), v, cfg, out_std, rate)
+        obj = objective(prior, x, y, mask, th, log_s.exp(), v, cfg, out_std, rate, tilt=tilt)
     return x.detach(), th.detach(), log_s.exp().detach(), v.detach(), obj

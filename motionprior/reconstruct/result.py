@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import torch
 
+from ..camera.models import FittedCamera
 from .config import ReconstructConfig
 from .image_detail import DetailGains
 
@@ -17,8 +18,10 @@ class Reconstruction:
     ``T`` frames, ``J = 20`` joints, ``N`` snippets (windows of ``L`` frames), ``K`` components.
 
     Attributes:
-        joints3d: ``(T, J, 3)`` metres, camera frame: x right, y down, z away from the camera
-            (depth known up to one offset for the sequence).
+        joints3d: ``(T, J, 3)`` metres, camera frame: x right, y down, z away from the camera.
+            Orthographic camera: depth known up to one offset for the sequence (the mean pelvis
+            depth is 0). Pinhole camera: absolute depth (``z > 0``), the person's size from
+            ``subject_height`` or the prior's body sizes.
         joint_std: ``(T, J)`` posterior standard deviation per joint and axis (the root of the
             trace of its 3x3 covariance over 3), metres, under the chosen component, blended
             over the overlapping windows. It is the pose's uncertainty in each window's
@@ -26,9 +29,12 @@ class Reconstruction:
             out the camera's (the rotation, scale and translation are held at their MAP) and
             the sequence's depth offset, which orthography does not observe. So the pelvis's
             std is smallest where a window's middle frame weighs most.
-        theta: ``(N,)`` yaw of every snippet about the vertical axis, radians.
-        scale: ``(N,)`` pixels per metre.
-        translation: ``(N, 2)`` image translation ``v``, pixels.
+        theta: ``(N,)`` yaw of every snippet about the vertical axis, radians: the body's
+            heading relative to the camera's.
+        scale: ``(N,)`` pixels per metre (orthographic: one for the sequence; pinhole: each
+            window's focal length over its depth).
+        translation: ``(N, 2)`` image translation ``v``, pixels (pinhole: in the window's
+            view, whose principal point is 0).
         window_starts: ``(N,)`` first frame of every snippet (an input frame; with ``fps``
             another rate than the prior's, the nearest one to the snippet's start).
         component: ``(N,)`` the chosen mixture component.
@@ -49,6 +55,9 @@ class Reconstruction:
         detail: the input's measured noise level and the gains with which the image detail
             was given back (:class:`~motionprior.reconstruct.image_detail.DetailGains`), or
             ``None`` with ``restore_detail=False``.
+        camera: the :class:`~motionprior.camera.FittedCamera`: the model, its tilt, and for a
+            pinhole camera the focal length and the lens's height above the ground, with which
+            of them were estimated.
     """
 
     joints3d: torch.Tensor
@@ -67,18 +76,26 @@ class Reconstruction:
     config: ReconstructConfig
     bone_factors: torch.Tensor | None = None
     detail: DetailGains | None = None
+    camera: FittedCamera | None = None
 
     @property
     def num_frames(self) -> int:
         return int(self.joints3d.shape[0])
 
     def world_joints(self) -> torch.Tensor:
-        """``(T, J, 3)`` float64 metres in a world frame, Y up: the camera frame with the
-        configured camera ``pitch`` and ``roll`` undone, heading as the camera looked (yaw 0,
-        the camera looking along -Z)."""
-        from ..camera import camera_to_world
+        """``(T, J, 3)`` float64 metres in the world frame of :attr:`camera`: Y up, heading as
+        the camera looked (yaw 0, the camera looking along -Z), ``camera.to_world(joints3d)``.
+        Pinhole camera: the ground at ``y = 0`` and the lens at ``(0, height, 0)``, so the
+        root's ``x, z`` is a floor plan in metres. Orthographic: the tilt undone, no
+        translation (the depth is relative).
 
-        return camera_to_world(self.joints3d, self.config.pitch, self.config.roll)
+        Example:
+            >>> res = mp.reconstruct(points2d, prior, camera=mp.PinholeCamera((1920, 1080)))   # doctest: +SKIP
+            >>> floor_plan = res.world_joints()[:, 0, [0, 2]]                                # doctest: +SKIP
+        """
+        camera = self.camera if self.camera is not None else FittedCamera(
+            "orthographic", self.config.pitch, self.config.roll)
+        return camera.to_world(self.joints3d)
 
     def save_bvh(self, path, fps: float | None = None, units: str = "cm"):
         """Write the motion as a BVH file, atomically, on constant bone lengths (the mean of

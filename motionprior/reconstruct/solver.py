@@ -34,6 +34,10 @@ class Hypotheses:
         approximate: ``(N, H)`` bool: the snippet is the final E-step's ranking solution, in
             fewer directions (``exact_hypothesis_gap``); :func:`resolve_snippets` solves the
             hypotheses a sequence keeps in full.
+        points: with a pinhole camera, ``(N, H, P, 2)``: each hypothesis's observations with
+            its perspective undone (:func:`~motionprior.camera.pinhole.undo_perspective`), the
+            ones its final E-step fitted; ``None`` for an orthographic camera (every
+            hypothesis fits the input as it is).
 
     The posterior covariance is not kept (``(d, d)`` per hypothesis is most of the memory
     traffic); :func:`~motionprior.reconstruct.exact.chosen_point_variance` recomputes it for
@@ -49,6 +53,7 @@ class Hypotheses:
     inlier: torch.Tensor
     responsibilities: torch.Tensor
     approximate: torch.Tensor
+    points: torch.Tensor | None = None
 
 
 #: Batch elements whose :class:`~motionprior.reconstruct.exact.ImageTerms` are computed at once
@@ -58,7 +63,7 @@ _TERMS_BATCH = 128
 
 
 def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, keep=None, ranked=None, group=1,
-           skip=None):
+           skip=None, tilt=None):
     """The exact E-step (:func:`~motionprior.reconstruct.exact.exact_posteriors`) in chunks;
     keeps each element's best component.
 
@@ -80,7 +85,8 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
     against 4 is about 1.1x faster on the benchmark's clean walk (five alternated runs each).
 
     Elements ``skip`` (``(B,)`` bool) are not solved: their rows of the results are left unset
-    for the caller to fill.
+    for the caller to fill. ``tilt``: ``(B, 3, 3)`` per-element camera tilts (instead of the
+    config's ``pitch, roll``).
 
     Returns ``(comps (B, C), log_post (B, C), snippet (B, P, 3), approximate (B,))``;
     ``log_post`` is ``-inf`` for the components ranked out, ``approximate`` marks the elements
@@ -101,7 +107,8 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
             live = live[~skip[outer]]
             if len(live) == 0:
                 continue
-        terms = image_terms(pt, st, y[live], w[live], theta[live], scale[live], offset[live], cfg.pitch, cfg.roll)
+        terms = image_terms(pt, st, y[live], w[live], theta[live], scale[live], offset[live], cfg.pitch, cfg.roll,
+                            _rows(tilt, live))
         cand = comps[live]
         n = cand.shape[0]
         groups = []  # (rows of this batch, their terms, positions in their component lists to solve)
@@ -148,6 +155,11 @@ def _exact(pt, st, comps, y, w, theta, scale, offset, cfg, chunk, screen=None, k
     return comps, lp, snip, approx
 
 
+def _rows(t: torch.Tensor | None, idx):
+    """``t[idx]``, or ``None`` for ``None``: per-element tensors that only some cameras have."""
+    return None if t is None else t[idx]
+
+
 def _group_best(score, rows, group):
     """``(n,)`` for elements ``rows`` with ``score``: the position of the best-scoring element
     of each one's group (``rows // group``; the first of ties)."""
@@ -159,28 +171,30 @@ def _group_best(score, rows, group):
     return first[inv]
 
 
-def _moments(pt, mom, comps, y, mask, theta, scale, offset, cfg, chunk, rank=None):
+def _moments(pt, mom, comps, y, mask, theta, scale, offset, cfg, chunk, rank=None, tilt=None):
     """:func:`moment_posteriors` in chunks over the batch, concatenated."""
     parts = [moment_posteriors(pt, mom, y[c], mask[c], theta[c], scale[c], offset[c], cfg.sigma,
-                               cfg.pitch, cfg.roll, comps[c], rank) for c in chunks(y.shape[0], 16 * chunk)]
+                               cfg.pitch, cfg.roll, comps[c], rank, tilt=_rows(tilt, c))
+             for c in chunks(y.shape[0], 16 * chunk)]
     return tuple(torch.cat([p[i] for p in parts]) for i in range(3))
 
 
-def _robust_weights(x, y, mask, theta, scale, offset, cfg, out_std, extra_var=None, rate=None):
-    resid = y - project(x, theta, scale, offset, cfg.pitch, cfg.roll)
+def _robust_weights(x, y, mask, theta, scale, offset, cfg, out_std, extra_var=None, rate=None, tilt=None):
+    resid = y - project(x, theta, scale, offset, cfg.pitch, cfg.roll, tilt=tilt)
     rate = cfg.outlier_rate if rate is None else rate
     ll, p_in = point_log_likelihood(resid, cfg.sigma, rate if cfg.robust else 0.0,
                                     out_std if cfg.robust else None, extra_var)
     return torch.where(mask, ll, torch.zeros_like(ll)), torch.where(mask, p_in, torch.zeros_like(p_in))
 
 
-def objective(prior, x, y, mask, theta, scale, offset, cfg, out_std, rate=None):
+def objective(prior, x, y, mask, theta, scale, offset, cfg, out_std, rate=None, tilt=None):
     """Log-posterior of eq. (2) with the robust likelihood at snippets ``x``: ``(B,)`` nats.
 
     Used by the autograd refinement, where ``x`` is free in all ``D`` dimensions. ``rate``:
-    ``(B, P)`` per-point outlier priors (``cfg.outlier_rate`` when ``None``).
+    ``(B, P)`` per-point outlier priors (``cfg.outlier_rate`` when ``None``); ``tilt``:
+    ``(B, 3, 3)`` per-element camera tilts instead of the config's.
     """
-    ll, _ = _robust_weights(x, y, mask, theta, scale, offset, cfg, out_std, rate=rate)
+    ll, _ = _robust_weights(x, y, mask, theta, scale, offset, cfg, out_std, rate=rate, tilt=tilt)
     return ll.sum(-1) + prior.log_prob(x.reshape(x.shape[0], -1).to(prior.means.dtype)).to(ll.dtype)
 
 
@@ -236,7 +250,8 @@ def _distinct_best(theta: torch.Tensor, score: torch.Tensor, keep: int, min_gap:
 def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
                    cfg: ReconstructConfig, chunk: int = 8, mom: PriorMoments | None = None,
                    st: SubspaceTensors | None = None, weights0: torch.Tensor | None = None,
-                   outlier_prior: torch.Tensor | None = None) -> Hypotheses:
+                   outlier_prior: torch.Tensor | None = None, tilt: torch.Tensor | None = None,
+                   focal: float | None = None) -> Hypotheses:
     """MAP snippets with their cameras for every window.
 
     Multi-start EM: an all-component E-step at every start yaw (in each component's leading
@@ -255,6 +270,13 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
             without the points :func:`~motionprior.reconstruct.outliers.temporal_outliers` flags.
         outlier_prior: ``(N, P)`` each point's prior outlier probability (``cfg.outlier_rate``
             for all when ``None``), e.g. from a detector's confidence.
+        tilt: ``(N, 3, 3)`` each window's camera tilt (default: the config's ``pitch, roll``).
+        focal: a pinhole camera's focal length, pixels. ``y`` are then each window's
+            virtual-view points (:class:`~motionprior.camera.pinhole.WindowViews`, principal
+            point at 0), and after every camera update each hypothesis's points are corrected
+            for the depths of its snippet (:func:`~motionprior.camera.pinhole.undo_perspective`):
+            for fixed depths the projection is the orthographic one at the snippet's own depth,
+            so every E-step keeps its closed form.
 
     The windows are independent: with ``cfg.workers`` threads they are solved in that many
     contiguous parts at once (the same result as one part, to float rounding).
@@ -269,13 +291,13 @@ def solve_snippets(prior, pt: PriorTensors, y: torch.Tensor, mask: torch.Tensor,
         for dim in (cfg.exact_screen_dim, cfg.iter_screen_dim, cfg.iter_dim):
             _fewer(pt, st, dim)
         mom.leading_basis(cfg.screen_rank)
-    part = lambda sl: _solve_windows(prior, pt, y[sl], mask[sl], cfg, chunk, mom, st,
-                                     None if weights0 is None else weights0[sl],
-                                     None if outlier_prior is None else outlier_prior[sl])
+    part = lambda sl: _solve_windows(prior, pt, y[sl], mask[sl], cfg, chunk, mom, st, _rows(weights0, sl),
+                                     _rows(outlier_prior, sl), _rows(tilt, sl), focal)
     done = map_parts(part, parts)
     if len(done) == 1:
         return done[0]
-    return Hypotheses(*(torch.cat([getattr(h, f.name) for h in done]) for f in fields(Hypotheses)))
+    return Hypotheses(*(None if getattr(done[0], f.name) is None else torch.cat([getattr(h, f.name) for h in done])
+                        for f in fields(Hypotheses)))
 
 
 def _fewer(pt, st: SubspaceTensors, dim: int) -> SubspaceTensors | None:
@@ -284,7 +306,8 @@ def _fewer(pt, st: SubspaceTensors, dim: int) -> SubspaceTensors | None:
     return st.leading(pt, dim) if 0 < dim < st.E.shape[-1] else None
 
 
-def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_prior) -> Hypotheses:
+def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_prior, tilt=None,
+                   focal=None) -> Hypotheses:
     """:func:`solve_snippets` of one part of the windows, in this thread."""
     dt = pt.means.dtype
     N, P, _ = y.shape
@@ -292,11 +315,18 @@ def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_pr
     K = pt.means.shape[0]
     y = torch.where(mask[..., None], y.to(dt), torch.zeros_like(y, dtype=dt))
     yb, mb = y.repeat_interleave(H, 0), mask.repeat_interleave(H, 0)          # (B, P, ...)
+    tb = None if tilt is None else tilt.to(dt).repeat_interleave(H, 0)        # (B, 3, 3)
+    yv = yb  # a pinhole camera's virtual-view points, before each hypothesis's depth correction
+    if focal is not None:
+        from ..camera.pinhole import undo_perspective
+
+        correct = lambda x, theta, scale: torch.where(
+            mb[..., None], undo_perspective(yv, x, theta, scale, focal, tilt=tb), yv)
     theta = (torch.arange(H, dtype=dt) * (2 * math.pi / H)).repeat(N)
     out_std = cfg.outlier_sigma * body_size(yb, mb)
     rate = None if outlier_prior is None else outlier_prior.to(dt).repeat_interleave(H, 0)
     x0 = (pt.log_weights.exp()[:, None, None] * pt.means).sum(0).expand(N * H, P, 3)
-    q0 = project(x0, theta, torch.ones_like(theta), torch.zeros(N * H, 2, dtype=dt), cfg.pitch, cfg.roll)
+    q0 = project(x0, theta, torch.ones_like(theta), torch.zeros(N * H, 2, dtype=dt), cfg.pitch, cfg.roll, tilt=tb)
     w = mb.to(dt) if weights0 is None else weights0.to(dt).repeat_interleave(H, 0) * mb
     scale, offset = fit_scale_offset(q0, yb, w)
     comps = torch.arange(K).expand(N * H, K)
@@ -304,11 +334,15 @@ def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_pr
     ar = torch.arange(N * H)
     if not cfg.closed_form:  # the autograd-only ablation: from the mean snippet at every start
         x, theta, scale, offset, obj = refine_map(prior, x0, theta, scale, offset, yb, mb, out_std, cfg,
-                                                  cfg.refine_steps, rate)
-        _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, rate=rate)
+                                                  cfg.refine_steps, rate, tilt=tb)
+        if focal is not None:  # the depths of the refined snippets, then their camera again
+            yb = correct(x, theta, scale)
+            x, theta, scale, offset, obj = refine_map(prior, x, theta, scale, offset, yb, mb, out_std, cfg,
+                                                      cfg.refine_steps, rate, tilt=tb)
+        _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, rate=rate, tilt=tb)
         resp = prior.responsibilities(x.reshape(N * H, -1).to(prior.means.dtype)).to(dt)
         return _keep(N, H, cfg, theta, scale, offset, resp.argmax(1), x, obj, inlier, resp,
-                     torch.zeros(N * H, dtype=torch.bool))
+                     torch.zeros(N * H, dtype=torch.bool), None if focal is None else yb)
     final_cfg = cfg
     log_post = None
     for it in range(cfg.em_iters):
@@ -316,7 +350,7 @@ def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_pr
         cfg = replace(final_cfg, sigma=final_cfg.sigma * max(1.0, 8.0 * 0.5 ** it))
         hard = mb & (w > 0.5)  # the fast E-step takes inliers as a mask
         coeff, log_ev, left = _moments(pt, mom, comps, yb, hard, theta, scale, offset, cfg, chunk,
-                                       cfg.screen_rank if it == 0 else None)
+                                       cfg.screen_rank if it == 0 else None, tilt=tb)
         log_post = pt.log_weights[comps] + log_ev
         if it == 0:  # screen: later iterations look at the likeliest components only
             top = log_post.topk(min(cfg.screen_components, K), dim=1).indices
@@ -325,16 +359,18 @@ def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_pr
         j = comps[ar, best]
         x = component_snippets(pt, j, coeff[ar, best])
         extra = left[ar, best][:, None].expand(-1, P)
-        theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll)
+        theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll, tilt=tb)
         half *= 0.6
-        _, p_in = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, extra, rate)
+        if focal is not None:
+            yb = correct(x, theta, scale)
+        _, p_in = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, extra, rate, tilt=tb)
         w = p_in if cfg.robust else mb.to(dt)
         if it == min(1, cfg.em_iters - 1) and cfg.keep_hypotheses < H:  # drop the starts that lost
             keep = _distinct_best(theta.reshape(N, H), log_post.max(1).values.reshape(N, H), cfg.keep_hypotheses)
             sel = (torch.arange(N)[:, None] * H + keep).flatten()
             yb, mb, w, theta, scale, offset, out_std, comps, log_post = (
                 t[sel] for t in (yb, mb, w, theta, scale, offset, out_std, comps, log_post))
-            rate = None if rate is None else rate[sel]
+            rate, tb, yv = _rows(rate, sel), _rows(tb, sel), yv[sel]
             H = cfg.keep_hypotheses
             ar = torch.arange(N * H)
     cfg = final_cfg
@@ -352,17 +388,19 @@ def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_pr
     lp_iter = None
     for _ in range(cfg.exact_iters):
         _, lp_iter, x, _ = _exact(pt, iter_st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=iter_screen,
-                                  keep=iter_keep)
-        theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll)
+                                  keep=iter_keep, tilt=tb)
+        theta, scale, offset = refine_yaw(x, yb, w, theta, half, pitch=cfg.pitch, roll=cfg.roll, tilt=tb)
         half *= 0.6
+        if focal is not None:
+            yb = correct(x, theta, scale)
         if cfg.robust:
-            w = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, rate=rate)[1]
+            w = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, rate=rate, tilt=tb)[1]
     prune = None
     if lp_iter is not None and cfg.exact_prune_gap > 0 and H > 1:
         # far behind after the camera update: kept out of the final E-step. Eq. (2) itself: the
         # EM's scores move with the inlier weights that update changed
         with torch.no_grad():
-            score_iter = objective(prior, x, yb, mb, theta, scale, offset, cfg, out_std, rate)
+            score_iter = objective(prior, x, yb, mb, theta, scale, offset, cfg, out_std, rate, tilt=tb)
         best_iter = score_iter.view(N, H).max(1)
         prune = score_iter < best_iter.values.repeat_interleave(H) - cfg.exact_prune_gap
         if bool(prune.any()):
@@ -370,12 +408,13 @@ def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_pr
         else:
             prune = None
     comps, log_post, x, approx = _exact(pt, st, comps, yb, w, theta, scale, offset, cfg, chunk, screen=screen,
-                                        ranked=None if cfg.exact_screen_missing else mb.all(1), group=H, skip=prune)
+                                        ranked=None if cfg.exact_screen_missing else mb.all(1), group=H, skip=prune,
+                                        tilt=tb)
     if prune is not None:  # they keep the camera update's solve, and are solved in full if stitching keeps one
         log_post[prune], x[prune], approx[prune] = lp_iter[prune], x_iter[prune], True
     best = log_post.argmax(1)
     comp = comps[ar, best]
-    resid = yb - project(x, theta, scale, offset, cfg.pitch, cfg.roll)
+    resid = yb - project(x, theta, scale, offset, cfg.pitch, cfg.roll, tilt=tb)
     obj = em_score(log_post[ar, best], w, mb, resid, cfg, out_std, rate)
     if prune is not None:  # on the final step's scale: what it changed at the window's leader
         ref = leader[prune]
@@ -385,35 +424,41 @@ def _solve_windows(prior, pt, y, mask, cfg, chunk, mom, st, weights0, outlier_pr
     inlier = w
     if cfg.refine_steps:  # from the EM's MAP, which the exact prior density rates sanely
         x, theta, scale, offset, obj = refine_map(prior, x, theta, scale, offset, yb, mb, out_std, cfg,
-                                                  cfg.refine_steps, rate)
-        _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, rate=rate)
+                                                  cfg.refine_steps, rate, tilt=tb)
+        _, inlier = _robust_weights(x, yb, mb, theta, scale, offset, cfg, out_std, rate=rate, tilt=tb)
         approx = torch.zeros_like(approx)  # refined in all directions
-    return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, full_resp, approx)
+    return _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, full_resp, approx,
+                 None if focal is None else yb)
 
 
-def _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp, approx) -> Hypotheses:
+def _keep(N, H, cfg, theta, scale, offset, comp, x, obj, inlier, resp, approx, points=None) -> Hypotheses:
     """The best distinct hypotheses of every snippet."""
     shape = lambda t: t.reshape(N, H, *t.shape[1:])
     keep = _distinct_best(shape(theta), shape(obj), min(cfg.keep_hypotheses, H))
-    pick = lambda t: shape(t)[torch.arange(N)[:, None], keep]
+    pick = lambda t: None if t is None else shape(t)[torch.arange(N)[:, None], keep]
     return Hypotheses(pick(theta), pick(scale), pick(offset), pick(comp), pick(x), pick(obj),
-                      pick(inlier), pick(resp), pick(approx))
+                      pick(inlier), pick(resp), pick(approx), pick(points))
 
 
-def resolve_snippets(pt, st, hyp: Hypotheses, idx: torch.Tensor, y: torch.Tensor, cfg: ReconstructConfig) -> torch.Tensor:
+def resolve_snippets(pt, st, hyp: Hypotheses, idx: torch.Tensor, y: torch.Tensor, cfg: ReconstructConfig,
+                     tilt: torch.Tensor | None = None) -> torch.Tensor:
     """The snippets ``(N, P, 3)`` of hypotheses ``idx (N,)`` (one per snippet), those marked
     ``approximate`` solved again in full with their component, camera and inlier weights.
 
     Args:
-        y: ``(N, P, 2)`` pixels (missing points carry weight 0 in ``hyp.inlier``).
+        y: ``(N, P, 2)`` pixels (missing points carry weight 0 in ``hyp.inlier``); with a
+            pinhole camera each hypothesis's own :attr:`Hypotheses.points` are used instead.
+        tilt: ``(N, 3, 3)`` each window's camera tilt (default: the config's).
     """
     ar = torch.arange(len(idx))
+    if hyp.points is not None:
+        y = hyp.points[ar, idx]
     snip = hyp.snippet[ar, idx].clone()
     redo = hyp.approximate[ar, idx].nonzero().flatten()
     if len(redo):
         h = idx[redo]
         comp = hyp.component[redo, h][:, None]
         post = exact_posteriors(pt, st, comp, y[redo], hyp.inlier[redo, h], hyp.theta[redo, h], hyp.scale[redo, h],
-                                hyp.offset[redo, h], cfg.sigma, cfg.pitch, cfg.roll)
+                                hyp.offset[redo, h], cfg.sigma, cfg.pitch, cfg.roll, tilt=_rows(tilt, redo))
         snip[redo] = subspace_snippets(pt, st, comp[:, 0], post.coeff[:, 0]).to(snip.dtype)
     return snip

@@ -422,3 +422,57 @@ def _close(fig) -> None:
     if plt is not None:
         plt.close(fig)
     fig.clear()
+
+
+def floor_plan_figure(world_joints, fps: float = 30.0, camera_height: float | None = None,
+                      focal: float | None = None, image_width: int | None = None):
+    """The root's path on the floor, seen from above, with the camera.
+
+    Args:
+        world_joints: ``(T, J, 3)`` metres in the world frame of
+            :class:`~motionprior.camera.FittedCamera` (Y up, the camera at ``x = z = 0``
+            looking along ``-Z``).
+        fps: frames per second (the colour runs over time, ticks every second).
+        camera_height: the lens's height above the ground, metres, for the title.
+        focal, image_width: pixels: draw the camera's horizontal field of view.
+
+    Returns:
+        a matplotlib ``Figure`` (Agg): the pelvis's ``(x, -z)`` path coloured by time, a dot per
+        second, the feet's lowest points, and the camera with its field of view.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    world = _sequence(world_joints, "world_joints")
+    fps = _real("fps", fps)
+    T = world.shape[0]
+    fig = Figure(figsize=(5.5, 5.0), dpi=80)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    pelvis = world[:, JOINT_INDEX["pelvis"]]
+    x, d = pelvis[:, 0], -pelvis[:, 2]                   # d: distance ahead of the camera
+    sc = ax.scatter(x, d, c=np.arange(T) / fps, cmap="viridis", s=6)
+    sec = np.arange(0, T, max(1, int(round(fps))))
+    ax.plot(x[sec], d[sec], "k.", ms=4)
+    for side, colour in (("l", "tab:blue"), ("r", "tab:orange")):
+        foot = world[:, JOINT_INDEX[f"{side}_ankle"]]
+        ax.plot(foot[:, 0], -foot[:, 2], ".", color=colour, ms=1.5, alpha=0.5)
+    ax.plot([0.0], [0.0], "ks", ms=7)
+    reach = float(np.nanmax(np.abs(np.concatenate([x, d])))) if T else 1.0
+    if focal is not None and image_width is not None:
+        half = float(np.arctan(0.5 * image_width / focal))
+        r = 1.1 * max(reach, 1.0)
+        for s in (-1.0, 1.0):
+            ax.plot([0.0, s * r * np.sin(half)], [0.0, r * np.cos(half)], "k--", lw=0.8)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m, right of the camera)", fontsize=8)
+    ax.set_ylabel("distance ahead of the camera (m)", fontsize=8)
+    ax.grid(True, lw=0.3)
+    ax.tick_params(labelsize=7)
+    fig.colorbar(sc, ax=ax, label="time (s)")
+    title = "floor plan: pelvis path (dots every second), ankles, camera (square)"
+    if camera_height is not None and np.isfinite(camera_height):
+        title += f"\ncamera {camera_height:.2f} m above the ground"
+    ax.set_title(title, fontsize=8)
+    fig.tight_layout()
+    return fig

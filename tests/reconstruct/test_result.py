@@ -28,7 +28,8 @@ def test_world_joints_undo_a_known_camera_pitch(synth):
     level = res.world_joints()
     assert level.dtype == F64 and level.shape == (40, 20, 3)
     tilted = mp.reconstruct(y, prior, pitch=pitch, ground_contact=False)
-    tilted.config = mp.ReconstructConfig()  # the same joints read as from a level camera
+    assert tilted.camera.pitch == pitch and tilted.camera.model == "orthographic"
+    tilted.camera = mp.FittedCamera("orthographic", 0.0, 0.0)  # the same joints read as from a level camera
     truth = _up_angle(walk)
     assert abs(_up_angle(level) - truth) < 5.0
     assert abs(_up_angle(tilted.world_joints()) - truth) > 12.0

@@ -9,9 +9,9 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from .camera import project, to_camera
-from .errors import MotionPriorError
-from .motion import Motion
+from ..camera import project, to_camera
+from ..errors import MotionPriorError
+from ..motion import Motion
 
 #: Variant name -> (noise px, missing share, outlier share).
 VARIANTS: dict[str, tuple[float, float, float]] = {
@@ -125,8 +125,8 @@ def score(preds: list, cases: list[Case], seconds: float) -> Scores:
     ``preds`` holds ``(T, J, 3)`` joints per case, or ``(joints, std)`` pairs from a method that
     predicts its uncertainty (``std`` ``(T, J)``), which adds the 2-sigma coverage.
     """
-    from . import metrics
-    from .reconstruct.contact import detect_contacts
+    from .. import metrics
+    from ..reconstruct.contact import detect_contacts
 
     acc: dict[str, list[float]] = {k: [] for k in ("mpjpe", "n", "p", "rigid", "accel", "skate", "bone", "flip",
                                                    "cover")}
