@@ -1,6 +1,11 @@
 """Speed of reconstruct(): frames per second on a 300-frame sequence, and its scaling.
 
-    python benchmarks/reconstruct.py [--prior out/prior.pt] [--frames 300]
+    python benchmarks/reconstruct.py [--prior out/prior.pt] [--frames 300] [--out FILE.md]
+
+The pinhole rows come first: 60-, 90- and 120-frame clips of a held-out walk filmed by cameras of
+the real-camera protocol (:mod:`motionprior.evaluation.real_camera`, with the detector's
+errors), lifted with the camera known and with its focal length and tilt estimated (the
+default of ``lift_keypoints``), medians of several clips.
 
 Without ``--prior`` a prior (K = 32) is fitted on the built-in synthetic motions first. The
 sequence is a held-out synthetic walk rendered at a random yaw; rows: clean 2D and 20 % of the
@@ -52,12 +57,20 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--components", type=int, nargs="+", default=[8, 16, 32, 64])
     ap.add_argument("--autograd-steps", type=int, nargs="+", default=[100, 300, 1000])
+    ap.add_argument("--out", default=None, help="also write the pinhole table (markdown) to this file")
+    ap.add_argument("--clips", type=int, default=5, help="clips per pinhole row")
     args = ap.parse_args()
     motions = generate_dataset(num_subjects=12, motions_per_subject=8, num_frames=150, seed=0)
     prior = SnippetPrior.load(args.prior) if args.prior else _prior(32, motions)
     rng = np.random.default_rng(7)
     walk = generate_motion("walk", rng=rng, num_frames=args.frames)
     print(f"prior: {prior}; threads: {torch.get_num_threads()}")
+    lines = pinhole_rows(prior, motions, args.clips)
+    if args.out:
+        from motionprior.atomic import atomic_write
+
+        atomic_write(args.out, lambda tmp: open(tmp, "w").write("\n".join(lines) + "\n"))
+        print(f"wrote {args.out}")
     print(f"{'case':<34}{'T':>6}{'K':>4}{'seconds':>9}{'frames/s':>10}{'P-MPJPE mm':>12}")
     presets = (("", ReconstructConfig()), (", fast", ReconstructConfig.fast()),
                (", workers=1", ReconstructConfig(workers=1)))
@@ -90,8 +103,41 @@ STAGES = (
     ("camera updates (refine_yaw)", "camera_fit.py", "refine_yaw"),
     ("point variances of the chosen path", "exact.py", "chosen_point_variance"),
     ("image detail", "image_detail.py", "restore_image_detail"),
-    ("ground contact and foot locking", "api.py", "_ground_contact"),
+    ("ground contact and foot locking", "api.py", "ground_contact"),
 )
+
+
+def pinhole_rows(prior, motions, clips: int = 5) -> list[str]:
+    """Frames per second with a pinhole camera, known and estimated (module docstring); prints
+    and returns the markdown table."""
+    import math
+
+    from motionprior import PinholeCamera
+    from motionprior.evaluation.real_camera import render_camera_case
+
+    walk = generate_motion("walk", rng=np.random.default_rng(21), num_frames=120)
+    lines = ["| pinhole camera | T | frames/s (median of clips) | P-MPJPE mm | pitch error ° | focal error % |",
+             "|---|---|---|---|---|---|"]
+    print("\npinhole camera, clips of a held-out walk (real-camera protocol, detector errors)")
+    for T in (60, 90, 120):
+        for known in (True, False):
+            fps, errs, dp, df = [], [], [], []
+            for k in range(clips):
+                case = render_camera_case(walk.slice(0, T), "p_detector", np.random.default_rng(100 + k))
+                c = case.camera
+                cam = (PinholeCamera(c.image_size, focal=c.focal, pitch=c.pitch, roll=c.roll) if known
+                       else PinholeCamera(c.image_size))
+                sec, res = _time(case.points2d, prior, camera=cam)
+                fps.append(T / sec)
+                errs.append(1000 * float(p_mpjpe(res.joints3d.double(), case.truth)))
+                dp.append(abs(math.degrees(res.camera.pitch - c.pitch)))
+                df.append(100 * abs(res.camera.focal / c.focal - 1))
+            name = "known" if known else "estimated focal and tilt"
+            line = (f"| {name} | {T} | {np.median(fps):.0f} | {np.mean(errs):.1f} | "
+                    f"{np.median(dp):.1f} | {np.median(df):.0f} |")
+            lines.append(line)
+            print(line, flush=True)
+    return lines
 
 
 def stage_breakdown(points, prior, label: str) -> None:

@@ -261,7 +261,7 @@ def cmd_demo(args) -> None:
         raise MotionPriorError(f"unknown demo options {bad}; valid: {sorted(known)}")
     r = run_demo(out=opts.get("out", args.out), data=str(opts.get("data", "synthetic")),
              frames=int(opts.get("frames", 90)), components=int(opts.get("components", 16)),
-             yaw_deg=float(opts.get("yaw_deg", 30.0)), progress=not args.quiet)
+             yaw_deg=float(opts.get("yaw_deg", 70.0)), progress=not args.quiet)
     print(r.summary())
 
 

@@ -15,10 +15,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .camera import to_camera
 from .datasets import CMU_VAL_SUBJECTS, load_cmu, split_by_subject
 from .errors import MotionPriorError
-from .metrics import mpjpe, p_mpjpe
+from .metrics import mpjpe, p_mpjpe, wa_mpjpe
 from .motion import Motion
 from .outputs import write_outputs
 from .pipeline import VideoReconstruction, reconstruct_video
@@ -30,11 +29,19 @@ from .synth.video import render_video
 from .tracker.init import write_init
 
 
+#: The demo's camera: a pinhole of this focal length (pixels, a 56-degree horizontal field of view
+#: at 320 px) on a tripod a little above head height, pitched down by this much (radians).
+DEMO_FOCAL, DEMO_PITCH = 300.0, 0.26
+
+
 @dataclass
 class DemoResult:
     """Attributes:
         mpjpe_mm, p_mpjpe_mm: 3D errors against the truth (camera frame), mm.
+        wa_mpjpe_mm: the world-aligned error of the whole motion, trajectory included, mm.
         error2d_px: mean 2D tracking error, pixels.
+        camera: the :class:`~motionprior.camera.FittedCamera` the reconstruction estimated;
+            true_focal, true_pitch, true_height: the render's (pixels, radians, metres).
         seconds: total wall time.
         outputs: the files written, by name.
         result: the :class:`~motionprior.pipeline.VideoReconstruction`.
@@ -42,16 +49,26 @@ class DemoResult:
 
     mpjpe_mm: float
     p_mpjpe_mm: float
+    wa_mpjpe_mm: float
     error2d_px: float
+    camera: object
+    true_focal: float
+    true_pitch: float
+    true_height: float
     seconds: float
     outputs: dict[str, Path]
     result: VideoReconstruction
 
     def summary(self) -> str:
-        """The errors, the time and the files, as printed by ``motionprior demo``."""
+        """The errors, the camera, the time and the files, as printed by ``motionprior demo``."""
+        c = self.camera
         lines = [f"errors against the truth: MPJPE {self.mpjpe_mm:.1f} mm, P-MPJPE {self.p_mpjpe_mm:.1f} mm, "
-                 f"2D {self.error2d_px:.2f} px; {self.seconds:.0f} s in all (tracking {self.result.seconds[0]:.0f} s, "
-                 f"reconstruction {self.result.seconds[1]:.1f} s)"]
+                 f"WA-MPJPE {self.wa_mpjpe_mm:.1f} mm, 2D {self.error2d_px:.2f} px; {self.seconds:.0f} s in all "
+                 f"(tracking {self.result.seconds[0]:.0f} s, reconstruction {self.result.seconds[1]:.1f} s)",
+                 f"camera estimated: focal {c.focal:.0f} px (true {self.true_focal:.0f}), pitch "
+                 f"{np.degrees(c.pitch):.1f} deg (true {np.degrees(self.true_pitch):.1f}), roll "
+                 f"{np.degrees(c.roll):.1f} deg (true 0.0), {c.height:.2f} m above the ground "
+                 f"(true {self.true_height:.2f})"]
         lines += [f"  {name:<12} {p}" for name, p in self.outputs.items()]
         return "\n".join(lines)
 
@@ -81,11 +98,13 @@ def camera_yaw(motion: Motion, across_deg: float) -> float:
 
 
 def run_demo(out: str | os.PathLike = "out/demo", data: str = "synthetic", frames: int = 90,
-             components: int = 16, yaw_deg: float = 30.0, progress: bool = True) -> DemoResult:
+             components: int = 16, yaw_deg: float = 70.0, progress: bool = True) -> DemoResult:
     """Run the whole system on a held-out motion and write every output to ``out``.
 
-    The camera films the motion's travel at ``yaw_deg`` from the line of sight (see
-    :func:`camera_yaw`), at 320x240 with a 170 px tall body.
+    A pinhole camera (:data:`DEMO_FOCAL`, pitched down by :data:`DEMO_PITCH`) films the motion's
+    travel at ``yaw_deg`` from the line of sight (see :func:`camera_yaw`; mostly across the view, so that
+    a walk stays in a perspective frame), at 320x240 with a
+    140 px tall body; the reconstruction estimates the camera's focal length and tilt.
 
     Example:
         >>> from motionprior.demo import run_demo                        # doctest: +SKIP
@@ -107,17 +126,20 @@ def run_demo(out: str | os.PathLike = "out/demo", data: str = "synthetic", frame
     test = test.slice(0, frames)
     theta = camera_yaw(test, yaw_deg)
     say(f"[3/5] rendering {test.num_frames} frames of the held-out motion {test.name!r}", flush=True)
-    vid = render_video(test, theta=theta, image_size=(240, 320), body_height_px=170, seed=1)
+    vid = render_video(test, theta=theta, image_size=(240, 320), body_height_px=140, seed=1,
+                       focal=DEMO_FOCAL, pitch=DEMO_PITCH)
     say("[4/5] tracking (with 3D feedback) and reconstructing", flush=True)
     res = reconstruct_video(vid.frames, vid.points2d[0], prior, progress=progress, fps=vid.fps)
-    truth = to_camera(torch.as_tensor(test.joints, dtype=torch.float64), torch.tensor(theta, dtype=torch.float64))
+    truth = torch.as_tensor(vid.camera_joints, dtype=torch.float64)
     pred = torch.as_tensor(res.joints3d, dtype=torch.float64)
     e3 = 1000 * float(mpjpe(pred, truth))
     p3 = 1000 * float(p_mpjpe(pred, truth))
+    wa = 1000 * float(wa_mpjpe(pred, truth))
     e2 = float(np.linalg.norm(res.track.points - vid.points2d, axis=-1).mean())
     say("[5/5] writing outputs", flush=True)
     paths = {"prior": prior.save(out / "prior.pt"),
              "video": write_video(out / "video.mp4", vid.frames, vid.fps),
              "init": write_init(out / "init.json", vid.points2d[0], frame=0)}
     paths.update(write_outputs(out, res, vid.frames, fps=vid.fps))
-    return DemoResult(e3, p3, e2, time.perf_counter() - t0, paths, res)
+    return DemoResult(e3, p3, wa, e2, res.reconstruction.camera, DEMO_FOCAL, DEMO_PITCH, float(vid.camera_height),
+                      time.perf_counter() - t0, paths, res)

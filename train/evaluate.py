@@ -34,6 +34,29 @@ from motionprior.snippets import SnippetLayout, snippets_from_motions
 CONFIGS = str(Path(__file__).resolve().parent.parent / "configs")
 
 
+def provenance() -> str:
+    """A line saying how a table was made: the command, the commit, the machine and the time."""
+    import datetime
+    import os
+    import platform
+    import subprocess
+
+    import torch
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                                cwd=Path(__file__).resolve().parent, timeout=10).stdout.strip() or "unknown"
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
+                               text=True, cwd=Path(__file__).resolve().parent, timeout=10).stdout.strip()
+        commit += " (with uncommitted changes)" if dirty else ""
+    except (OSError, subprocess.SubprocessError):
+        commit = "unknown"
+    cmd = " ".join(["python train/evaluate.py", *sys.argv[1:]])
+    when = datetime.datetime.now().strftime("%Y-%m-%d %H:%M")
+    machine = f"{platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__} ({torch.get_num_threads()} threads)"
+    return f"Made by `{cmd}` at commit {commit} on {when}, {machine}."
+
+
 def _split(cfg, motions):
     data = OmegaConf.to_container(cfg.data, resolve=True)
     if cfg.split == "cross_rig":
@@ -209,7 +232,7 @@ def evaluate_real_camera(cfg: DictConfig, train, test, prior, writer=None) -> di
     table = markdown_table_real(results)
     n = len(pieces)
     header = (f"Real-camera protocol: {n} clips of up to {real.clip_frames} frames of the held-out motions, "
-              f"seed {cfg.seed}.\n\n")
+              f"seed {cfg.seed}. {provenance()}\n\n")
     return results, header + table
 
 
@@ -253,7 +276,7 @@ def evaluate(cfg: DictConfig, writer=None) -> dict:
             results[variant][name] = score(preds, cases, time.perf_counter() - t0)
             if cfg.progress:
                 print(f"{variant:<12} {name:<18} P-MPJPE {results[variant][name].p_mpjpe:7.1f} mm", file=sys.stderr)
-    table = markdown_table(results)
+    table = f"{provenance()}\n\n" + markdown_table(results)
     print(table)
     atomic_write(cfg.table, lambda tmp: Path(tmp).write_text(table + "\n"))
     if writer is not None:

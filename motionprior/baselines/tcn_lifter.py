@@ -14,8 +14,10 @@ reference body), missing points at 0 with a visibility channel (the paper has no
 detectors drop points), and the root's image position normalised to the image width as the
 paper normalises all points (``u / W * 2 - 1``, ``v / W * 2 - H / W``). With cameras of every
 heading, distance and focal length, the root-relative, scale-free pose generalises from little
-data better than the paper's absolute coordinates (docs/evaluation-notes.md). Output: the joints relative to the pelvis in the camera
-frame (x right, y down, z away), metres. Training as in the paper: Adam (amsgrad) at
+data better than the paper's absolute coordinates (docs/evaluation-notes.md). Output: the
+joints relative to the pelvis in the camera frame (x right, y down, z away), in the metres of
+a body of the training motions' mean proportions (as the MLP lifter's: the size is not in the
+scale-free input). Training as in the paper: Adam (amsgrad) at
 1e-3 decayed by 0.95 per epoch, MPJPE loss, batches of sequence chunks (one forward pass gives
 the poses of all the chunk's frames that see a full receptive field), and horizontal flips of
 the input and output as augmentation. The training 2D comes from a renderer that films each
@@ -192,6 +194,22 @@ class TCNTrainConfig:
     seed: int = 0
 
 
+def _scale_ratio(uv: torch.Tensor, cam: torch.Tensor, ref) -> float:
+    """A rendered clip's true pixels per metre over the 2D scale estimate (1 where either is
+    not measurable)."""
+    from .flat import estimate_scale_batch
+
+    rel = cam - cam[:, _PELVIS:_PELVIS + 1]
+    seen = torch.isfinite(uv).all(-1)
+    duv = (uv - uv[:, _PELVIS:_PELVIS + 1]).norm(dim=-1)
+    dxy = rel[..., :2].norm(dim=-1)
+    ok = seen & seen[:, _PELVIS:_PELVIS + 1] & (dxy > 0.05)
+    s_est = float(estimate_scale_batch(uv.to(torch.float64)[None], ref)[0])
+    if not bool(ok.any()) or not s_est > 0:
+        return 1.0
+    return float(duv[ok].sum() / dxy[ok].sum()) / s_est
+
+
 def _flip(features: torch.Tensor, targets: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Horizontal flip: x negated (the joints' and the root's) and left/right swapped."""
     swap = list(LR_SWAP) + [NUM_JOINTS]
@@ -240,7 +258,10 @@ def train_tcn_lifter(motions: list[Motion], renderer: Renderer, *, epochs: int =
             for c in clips:
                 uv, cam, size = renderer(c, rng)
                 f = tcn_features(uv, size, model._ref()).to(torch.float32)
-                t = (cam - cam[:, _PELVIS:_PELVIS + 1]).to(torch.float32)
+                # the targets in the units the input is normalised by, as the MLP's: a body's
+                # size is not in its scale-free 2D, and a metric target would make the loss
+                # mostly the size the network cannot know
+                t = ((cam - cam[:, _PELVIS:_PELVIS + 1]) * _scale_ratio(uv, cam, model._ref())).to(torch.float32)
                 half = rf // 2
                 f = torch.cat([f[:1].expand(half, -1, -1), f, f[-1:].expand(half, -1, -1)])
                 # chunks of ``span`` frames whose outputs cover the clip
@@ -286,10 +307,12 @@ def train_tcn_lifter(motions: list[Motion], renderer: Renderer, *, epochs: int =
 
 
 def place_in_camera(relative: torch.Tensor, points2d: torch.Tensor, focal: float, center,
-                    smooth: float = 2.0) -> torch.Tensor:
+                    smooth: float = 2.0, robust_iters: int = 3) -> torch.Tensor:
     """Pelvis-relative camera-frame joints ``(T, J, 3)`` put at the translation per frame that best
     reprojects them onto ``points2d (T, J, 2)`` under a pinhole camera (linear least squares on
-    ``(u - c)(z + t_z) = f (x + t_x)``, as SPIN and CLIFF place their bodies); frames without
+    ``(u - c)(z + t_z) = f (x + t_x)``, as SPIN and CLIFF place their bodies), re-weighted
+    ``robust_iters`` times against points far from the fit (Cauchy weights at 5 % of the body's
+    image height), so that a detector's wild point does not throw the body off; frames without
     two visible points take the nearest frame's translation. The translations are then smoothed
     over time by a Gaussian of ``smooth`` frames (0: none), as a temporal lifter's trajectory is.
 
@@ -303,21 +326,32 @@ def place_in_camera(relative: torch.Tensor, points2d: torch.Tensor, focal: float
     c = torch.as_tensor(center, dtype=torch.float64)
     seen = torch.isfinite(y).all(-1)                                        # (T, J)
     d = torch.where(seen[..., None], y - c, torch.zeros_like(y))           # (T, J, 2)
-    w = seen.to(torch.float64)
+    T, J = seen.shape
     # rows: f t_x - d_u t_z = d_u z - f x ; f t_y - d_v t_z = d_v z - f y
-    T, J = w.shape
     A = torch.zeros(T, J, 2, 3, dtype=torch.float64)
     A[..., 0, 0] = focal
     A[..., 1, 1] = focal
     A[..., 0, 2] = -d[..., 0]
     A[..., 1, 2] = -d[..., 1]
     b = torch.stack([d[..., 0] * X[..., 2] - focal * X[..., 0], d[..., 1] * X[..., 2] - focal * X[..., 1]], -1)
-    A, b = A * w[..., None, None], b * w[..., None]
-    AtA = torch.einsum("tjki,tjkl->til", A, A) + 1e-9 * torch.eye(3, dtype=torch.float64)
-    Atb = torch.einsum("tjki,tjk->ti", A, b)
-    t = torch.linalg.solve(AtA, Atb)                                        # (T, 3)
+    v = torch.where(seen, y[..., 1], torch.full_like(y[..., 1], float("nan")))
+    height = torch.nanquantile(v, 0.95, dim=1) - torch.nanquantile(v, 0.05, dim=1)      # (T,) pixels
+    height = torch.nan_to_num(height, nan=100.0).clamp_min(10.0)
+    w = seen.to(torch.float64)
+    for it in range(robust_iters + 1):
+        Aw, bw = A * w[..., None, None], b * w[..., None]
+        AtA = torch.einsum("tjki,tjkl->til", Aw, A) + 1e-9 * torch.eye(3, dtype=torch.float64)
+        Atb = torch.einsum("tjki,tjk->ti", Aw, b)
+        t = torch.linalg.solve(AtA, Atb)                                    # (T, 3)
+        if it == robust_iters:
+            break
+        Xt = X + t[:, None, :]
+        uv = c + focal * Xt[..., :2] / Xt[..., 2:].clamp_min(1e-3)
+        r = torch.where(seen[..., None], uv - y, torch.zeros_like(y)).norm(dim=-1)
+        w = seen.to(torch.float64) / (1.0 + (r / (0.05 * height[:, None])) ** 2)
     ok = seen.sum(1) >= 2
     t = interpolate_time(t, ok) if bool(ok.any()) else torch.tensor([0.0, 0.0, 5.0], dtype=torch.float64).expand(T, 3)
+    t = t.clone()
     t[:, 2] = t[:, 2].clamp_min(0.1)
     if smooth > 0 and T > 1:
         from ..reconstruct.contact import gaussian_smooth

@@ -6,14 +6,17 @@ right, y down, z away from the camera; the image is pixels, u right, v down; ``f
 pixels and ``center`` is the principal point ``(c_u, c_v)`` in pixels.
 
 Why the closed form survives: a camera-frame point ``X_p = R x_p + t`` projects to
-``u_p = f X_p / Z_p``. With every point's depth ``Z_p`` held fixed, ``u_p Z_p / t_z`` is
-``(f / t_z) (R x_p)_xy + f t_xy / t_z``: the orthographic render of eq. (2) with scale
-``s = f / t_z`` and offset ``v = f t_xy / t_z``, linear in the snippet. So each window is
-solved orthographically on points corrected by their depth ratio ``Z_p / t_z = 1 + s (R x_p)_z / f``
-(:func:`undo_perspective`), and the depths are updated from the snippet after every camera
-update of the EM. The noise of a corrected point is ``Z_p / t_z`` times the pixel noise; the
-solver keeps the pixel noise (the ratio is within a few per cent of 1 over a body seen from
-2 m or more).
+``u_p = f X_p / Z_p``. Let ``Z_c`` be the depth of the snippet's centroid (the mean of its
+points, ``(R x)_c``). With every point's depth held fixed, ``u_p Z_p / Z_c`` is
+``(f / Z_c) (R x_p)_xy + f t_xy / Z_c``: the orthographic render of eq. (2) with scale
+``s = f / Z_c`` and offset ``v = f t_xy / Z_c``, linear in the snippet. So each window is
+solved orthographically on points corrected by their depth ratio
+``Z_p / Z_c = 1 + s ((R x_p)_z - (R x)_c) / f`` (:func:`undo_perspective`), and the depths are
+updated from the snippet after every camera update of the EM; the snippet's origin is then at
+depth ``t_z = f / s - (R x)_c`` (:func:`origin_depth`). The noise of a corrected point is
+``Z_p / Z_c`` times the pixel noise; the solver keeps the pixel noise: about the centroid the
+ratio is within a few per cent of 1 for a body seen from 2 m or more (about the snippet's
+origin, on the floor below its pelvis, it would not be for a tilted camera).
 
 The depth ratios are relative to the point the window's camera looks at. Each window is seen
 through a *virtual view*: the camera rotated about its centre so that its optical axis passes
@@ -92,6 +95,25 @@ def view_points(points: torch.Tensor, focal: float, center, V: torch.Tensor) -> 
     return focal * r[..., :2] / r[..., 2:].clamp_min(1e-6)
 
 
+def depth_ratios(x: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, focal, pitch=0.0, roll=0.0, *,
+                 tilt: torch.Tensor | None = None) -> torch.Tensor:
+    """``(B, P)``: each point's depth over its snippet's centroid depth, ``1 + s (z_p - z_c) / f``
+    (floored at :data:`MIN_DEPTH_RATIO`); ``x (B, P, 3)`` world canonical metres, ``theta, scale
+    (B,)``, ``focal`` pixels (a number or ``(B,)``)."""
+    depth = to_camera(x, theta, pitch, roll, tilt=tilt)[..., 2]
+    f = torch.as_tensor(focal, dtype=depth.dtype)
+    f = f[:, None] if f.dim() == 1 else f
+    return (1.0 + scale[:, None] * (depth - depth.mean(-1, keepdim=True)) / f).clamp_min(MIN_DEPTH_RATIO)
+
+
+def origin_depth(x: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, focal, pitch=0.0, roll=0.0, *,
+                 tilt: torch.Tensor | None = None) -> torch.Tensor:
+    """``(...)`` metres: the depth of a snippet's canonical origin in its view, ``f / s - z_c``,
+    for snippets ``x (..., P, 3)`` at ``theta, scale (...)`` (the module docstring)."""
+    depth = to_camera(x, theta, pitch, roll, tilt=tilt)[..., 2]
+    return focal / scale - depth.mean(-1)
+
+
 def undo_perspective(points: torch.Tensor, x: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor,
                      focal: float, pitch=0.0, roll=0.0, *, tilt: torch.Tensor | None = None) -> torch.Tensor:
     """View points corrected by each point's depth ratio, so that an orthographic render of the
@@ -103,12 +125,9 @@ def undo_perspective(points: torch.Tensor, x: torch.Tensor, theta: torch.Tensor,
         focal: pixels. pitch, roll / tilt ``(B, 3, 3)``: the views' tilts.
 
     Returns:
-        ``(B, P, 2)``: ``points * (1 + s (R x)_z / f)``, the ratio floored at
-        :data:`MIN_DEPTH_RATIO`.
+        ``(B, P, 2)``: ``points *`` :func:`depth_ratios`.
     """
-    depth = to_camera(x, theta, pitch, roll, tilt=tilt)[..., 2]
-    ratio = (1.0 + scale[:, None] * depth / focal).clamp_min(MIN_DEPTH_RATIO)
-    return points * ratio[..., None]
+    return points * depth_ratios(x, theta, scale, focal, pitch, roll, tilt=tilt)[..., None]
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ import torch
 
 from ..camera.models import PinholeCamera
 from ..camera.pinhole import default_focal
-from ..reconstruct.perspective import standing_height
+from ..reconstruct.perspective import height_scale
 from ..skeleton import JOINT_INDEX
 from .real_camera import CameraCase, RealPrediction
 
@@ -31,7 +31,7 @@ Method = Callable[[CameraCase], tuple[RealPrediction, float]]
 
 def _at_height(joints: torch.Tensor, height: float) -> torch.Tensor:
     """``joints`` scaled about the lens to a standing height of ``height`` metres (the image kept)."""
-    return joints * (height / standing_height(joints))
+    return joints * height_scale(joints, height)
 
 
 def ours(prior, config=None, **options) -> Method:

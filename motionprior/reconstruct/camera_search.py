@@ -21,12 +21,18 @@ where
   ``sqrt(W^2 + H^2)`` (:data:`FOCAL_PRIOR_STD`), so that where the motion says nothing the
   guess is what comes back.
 
-The windows are not re-solved from scratch for every candidate camera: the last full solve's
-snippets are carried over (:func:`rescore`): each window's yaw, scale and offset are fitted
-anew in the candidate's view, then ``exact_iters + 1`` exact E-steps with its component, each
-followed by the depth correction and the camera update. The candidates of one quantity are
-scored together, a parabola through the best three gives the estimate, and the windows are
-solved again in full at the new camera; :data:`ROUNDS` such rounds.
+The windows are not re-solved for every candidate camera. Up to :data:`SEARCH_WINDOWS` windows
+are solved (with the ``fast`` settings) at the current estimate and their snippets carried over
+(:func:`rescore`): in each candidate's views a window's yaw, scale and offset are fitted anew,
+then ``exact_iters + 1`` exact E-steps with its component, each followed by the depth correction
+and the camera update; the score is taken in the image's own pixels. The candidates of one
+quantity are scored together on a grid around the current estimate, and a parabola through the
+best three moves it. Two rounds, a coarse grid and a fine one, each from a new solve at the
+current estimate.
+
+The windows' objectives enter with the weight :data:`BODY_WEIGHT`: their misfits are correlated
+across points and overlapping windows, and at full weight their nats swamp the ground term and
+the priors.
 """
 
 from __future__ import annotations
@@ -37,7 +43,7 @@ from dataclasses import dataclass
 import torch
 
 from ..camera.models import PinholeCamera
-from ..camera.pinhole import MIN_DEPTH_RATIO, WindowViews, perspective_project
+from ..camera.pinhole import WindowViews, depth_ratios, perspective_project
 from ..camera.orthographic import to_camera
 from .camera_fit import refine_yaw
 from .config import ReconstructConfig
@@ -55,15 +61,20 @@ FOCAL_PRIOR_STD = 0.5
 #: The floor's spread between windows (metres) beside their depth noise, and that noise as a
 #: share of a window's distance.
 FLOOR_STD, DEPTH_NOISE = 0.05, 0.04
-#: Search offsets of one round: pitch and roll (degrees), log focal length.
-PITCH_STEPS = tuple(math.radians(d) for d in (-12.0, -8.0, -4.0, 0.0, 4.0, 8.0, 12.0))
-ROLL_STEPS = tuple(math.radians(d) for d in (-8.0, -4.0, 0.0, 4.0, 8.0))
-FOCAL_STEPS = tuple(math.log(v) for v in (0.6, 0.75, 0.87, 1.0, 1.15, 1.33, 1.65))
-#: Rounds of (search, full solve).
-ROUNDS = 2
+#: Search offsets of each round: pitch and roll (radians), log focal length; a round scores
+#: its offsets around the estimate of the round before.
+PITCH_STEPS = (tuple(math.radians(d) for d in (-16.0, -12.0, -8.0, -4.0, 0.0, 4.0, 8.0, 12.0, 16.0)),
+               tuple(math.radians(d) for d in (-2.0, 0.0, 2.0)))
+ROLL_STEPS = (tuple(math.radians(d) for d in (-9.0, -6.0, -3.0, 0.0, 3.0, 6.0, 9.0)),
+              tuple(math.radians(d) for d in (-1.5, 0.0, 1.5)))
+FOCAL_STEPS = (tuple(math.log(v) for v in (0.6, 0.75, 0.87, 1.0, 1.15, 1.33, 1.65)),
+               tuple(math.log(v) for v in (0.93, 1.0, 1.07)))
+#: Windows the search looks at, at most (evenly spread over the sequence).
+SEARCH_WINDOWS = 12
 #: Weight of the windows' objectives in the camera's score: neighbouring windows share frames and
-#: a snippet's misfit is correlated over its points, so their nats overstate what they know.
-BODY_WEIGHT = 1.0
+#: a snippet's misfit is correlated over its points, so their nats overstate what they know (the
+#: weight measured on the real-camera protocol: docs/evaluation-notes.md).
+BODY_WEIGHT = 0.1
 
 
 @dataclass(frozen=True)
@@ -84,32 +95,40 @@ def log_prior(c: Candidate, guess: float) -> float:
 
 def rescore(prep: Prepared, prior, cfg: ReconstructConfig, camera: PinholeCamera, snippet: torch.Tensor,
             component: torch.Tensor, inlier: torch.Tensor, theta: torch.Tensor,
-            cands: list[Candidate]) -> torch.Tensor:
-    """``(len(cands),)`` nats: each candidate camera's score (module docstring, without the
-    camera prior), the windows' snippets carried over from a solve.
+            cands: list[Candidate], windows: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """``(body, ground)``, each ``(len(cands),)`` nats: each candidate camera's windows' objectives
+    and its ground term (module docstring), the windows' snippets carried over from a solve.
 
     Args:
         snippet: ``(N, P, 3)`` each window's MAP snippet (world canonical frame, metres);
             component ``(N,)``; inlier ``(N, P)`` its inlier weights; theta ``(N,)`` its yaw in
             the solve (the body's heading relative to the camera, in every view).
+        windows: the windows (indices into ``prep``'s) that ``snippet`` and the others are of
+            (all when ``None``).
     """
+    from .solver import _fewer
+
     pt, st = prep.pt, prep.st
+    st = _fewer(pt, st, cfg.iter_dim) or st  # the camera's score needs the pose only as far as its camera
+    ys, ms = (prep.y, prep.m) if windows is None else (prep.y[windows], prep.m[windows])
+    rates = prep.rate if windows is None or prep.rate is None else prep.rate[windows]
     N, P, _ = snippet.shape
     C = len(cands)
     L = prior.layout.length
-    views = [WindowViews.of(prep.y, prep.m, c.focal, camera.center, camera_tilt(c.pitch, c.roll), L) for c in cands]
+    views = [WindowViews.of(ys, ms, c.focal, camera.center, camera_tilt(c.pitch, c.roll), L) for c in cands]
     stack = lambda f: torch.cat([f(v) for v in views])
     yv, tilt = stack(lambda v: v.points), stack(lambda v: v.tilt)
     focal = torch.tensor([c.focal for c in cands], dtype=snippet.dtype).repeat_interleave(N)
+    # inliers as a mask: the camera's score needs no soft weights, and hard ones keep the
+    # exact E-step's sums over points in its precomputed moments
     x, comp, w = snippet.repeat(C, 1, 1), component.repeat(C), inlier.repeat(C, 1)
-    m = prep.m.repeat(C, 1)
+    m = ms.repeat(C, 1)
     # a view's tilt is its rotation times the camera's, so a yaw is the body's heading relative
     # to the camera in every view: carried over as it is, then fitted again
     th, s, v = refine_yaw(x, yv, w, theta.repeat(C), 0.4, steps=17, tilt=tilt)
     iters = cfg.exact_iters + 1
     for it in range(iters):
-        depth = to_camera(x, th, tilt=tilt)[..., 2]
-        ratio = (1.0 + s[:, None] * depth / focal[:, None]).clamp_min(MIN_DEPTH_RATIO)
+        ratio = depth_ratios(x, th, s, focal, tilt=tilt)
         y = torch.where(m[..., None], yv * ratio[..., None], yv)
         post = exact_posteriors(pt, st, comp[:, None], y, w, th, s, v, cfg.sigma, tilt=tilt)
         x = subspace_snippets(pt, st, comp, post.coeff[:, 0])
@@ -122,25 +141,26 @@ def rescore(prep: Prepared, prior, cfg: ReconstructConfig, camera: PinholeCamera
                                                       th[k * N:(k + 1) * N], s[k * N:(k + 1) * N],
                                                       v[k * N:(k + 1) * N], views[k]), c.focal, camera.center)
                     for k, c in enumerate(cands)]).reshape(C * N, P, 2)
-    resid = uv - prep.y.repeat(C, 1, 1)
-    out_std = cfg.outlier_sigma * image_size_px(prep.y, prep.m).repeat(C)
-    rate = cfg.outlier_rate if prep.rate is None else prep.rate.repeat(C, 1)
+    resid = uv - ys.repeat(C, 1, 1)
+    out_std = cfg.outlier_sigma * image_size_px(ys, ms).repeat(C)
+    rate = cfg.outlier_rate if rates is None else rates.repeat(C, 1)
     ll, _ = point_log_likelihood(resid, cfg.sigma, rate if cfg.robust else 0.0,
                                  out_std if cfg.robust else None)
     ll = torch.where(m, ll, torch.zeros_like(ll)).sum(-1)
     lp = prior.log_prob(x.reshape(C * N, -1).to(prior.means.dtype)).to(ll.dtype)
     score = (ll + lp).reshape(C, N)
-    floors = torch.stack([_floor_term(th[k * N:(k + 1) * N], s[k * N:(k + 1) * N], v[k * N:(k + 1) * N],
-                                      norm[k], views[k], cands[k]) for k in range(C)])
-    return BODY_WEIGHT * score.sum(1) + floors
+    floors = torch.stack([_floor_term(x[k * N:(k + 1) * N].reshape(N, L, -1, 3), th[k * N:(k + 1) * N],
+                                      s[k * N:(k + 1) * N], v[k * N:(k + 1) * N], norm[k], views[k], cands[k])
+                          for k in range(C)])
+    return score.sum(1), floors
 
 
-def _floor_term(theta, scale, offset, norm, views: WindowViews, c: Candidate) -> torch.Tensor:
+def _floor_term(snip, theta, scale, offset, norm, views: WindowViews, c: Candidate) -> torch.Tensor:
     """Log-likelihood (nats) that the windows stand on one floor: their floor heights' spread
     against :data:`FLOOR_STD` and each window's depth noise along the world's vertical (the
     windows at one body size: ``norm (N,)`` scales each about the lens)."""
     up = world_up(c.pitch, c.roll).to(scale.dtype)
-    h = floor_heights(theta, scale, offset, views, up) * norm                   # (N,)
+    h = floor_heights(snip, theta, scale, offset, views, up) * norm             # (N,)
     if len(h) < 3:
         return torch.zeros((), dtype=scale.dtype)
     depth = views.focal / scale * norm
@@ -169,39 +189,50 @@ def _peak(offsets: list[float], scores: list[float]) -> float:
 
 def estimate_camera(prep: Prepared, prior, cfg: ReconstructConfig, camera: PinholeCamera):
     """``(focal, pitch, roll, estimated)``: the camera's known values, the others estimated
-    for the sequence (module docstring); ``estimated`` names the latter."""
+    for the sequence (module docstring); ``estimated`` names the latter.
+
+    One solve of at most :data:`SEARCH_WINDOWS` windows (the ``fast`` settings) at the camera's
+    known values and the priors' means; then, per round of :data:`PITCH_STEPS` and the others,
+    each unknown in turn scored on its grid around the current estimate with those windows'
+    snippets carried over (:func:`rescore`) and moved to its parabola's peak.
+    """
+    from dataclasses import replace
+
+    from .config import FAST
     from .pinhole import solve_views
 
     guess = camera.focal_guess
     cur = Candidate(camera.focal if camera.focal is not None else guess,
-                    camera.pitch if camera.pitch is not None else 0.0,
+                    camera.pitch if camera.pitch is not None else PITCH_PRIOR[0],
                     camera.roll if camera.roll is not None else 0.0)
     free = [name for name, given in (("pitch", camera.pitch), ("roll", camera.roll), ("focal", camera.focal))
             if given is None]
-    if not free or prep.starts.numel() < 2:
+    N = prep.starts.numel()
+    if not free or N < 2:
         return cur.focal, cur.pitch, cur.roll, tuple(free)
-    search_cfg = cfg
-    for _ in range(ROUNDS):
-        sol = solve_views(prep, prior, search_cfg, camera, cur.focal, cur.pitch, cur.roll)
+    windows = torch.linspace(0, N - 1, min(N, SEARCH_WINDOWS)).round().long().unique()
+    steps = {"pitch": PITCH_STEPS, "roll": ROLL_STEPS, "focal": FOCAL_STEPS}
+    for r in range(len(PITCH_STEPS)):
+        # the windows solved at the current estimate: carried over, a component chosen at a camera
+        # far from the candidates' would hold each candidate back towards it
+        sol = solve_views(prep, prior, replace(cfg, **FAST), camera, cur.focal, cur.pitch, cur.roll,
+                          windows=windows)
         hyp = sol.hyp
         ar = torch.arange(hyp.theta.shape[0])
         best = hyp.objective.argmax(1)
         carried = dict(snippet=hyp.snippet[ar, best], component=hyp.component[ar, best],
-                       inlier=hyp.inlier[ar, best], theta=hyp.theta[ar, best])
+                       inlier=hyp.inlier[ar, best], theta=hyp.theta[ar, best], windows=windows)
         for name in free:
+            offsets = list(steps[name][r])
             if name == "pitch":
-                offsets = list(PITCH_STEPS)
-                make = lambda d: Candidate(cur.focal, cur.pitch + d, cur.roll)
+                make = lambda d, c=cur: Candidate(c.focal, max(-1.5, min(1.5, c.pitch + d)), c.roll)
             elif name == "roll":
-                offsets = list(ROLL_STEPS)
-                make = lambda d: Candidate(cur.focal, cur.pitch, cur.roll + d)
+                make = lambda d, c=cur: Candidate(c.focal, c.pitch, max(-1.5, min(1.5, c.roll + d)))
             else:
-                offsets = list(FOCAL_STEPS)
-                make = lambda d: Candidate(cur.focal * math.exp(d), cur.pitch, cur.roll)
+                make = lambda d, c=cur: Candidate(c.focal * math.exp(d), c.pitch, c.roll)
             cands = [make(d) for d in offsets]
             with torch.no_grad():
-                scores = rescore(prep, prior, cfg, camera, cands=cands, **carried)
-            total = [float(sc) + log_prior(c, guess) for sc, c in zip(scores, cands)]
+                body, ground = rescore(prep, prior, cfg, camera, cands=cands, **carried)
+            total = [float(BODY_WEIGHT * b + g) + log_prior(c, guess) for b, g, c in zip(body, ground, cands)]
             cur = make(_peak(offsets, total))
-            cur = Candidate(cur.focal, max(-1.5, min(1.5, cur.pitch)), max(-1.5, min(1.5, cur.roll)))
     return cur.focal, cur.pitch, cur.roll, tuple(free)

@@ -70,27 +70,45 @@ def standing_height(joints: torch.Tensor) -> float:
     return legs + sum(lengths[4:]) + ANKLE_HEIGHT + HEAD_TOP
 
 
-def window_points(snip: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor,
-                  views: WindowViews) -> torch.Tensor:
-    """Snippets ``(N, ..., L, J, 3)`` (world canonical frame) at their view cameras ``theta, scale
-    (N, ...)``, ``offset (N, ..., 2)`` -> the camera frame with absolute depth, metres: the
-    canonical origin at ``(v / s, f / s)`` in the view, rotated back by ``V^T``."""
+def height_scale(joints: torch.Tensor, height: float) -> float:
+    """The factor that gives ``joints (T, J, 3)``, scaled by it, a :func:`standing_height` of
+    ``height`` metres (the ankle's and the head top's allowances stay as they are)."""
+    fixed = ANKLE_HEIGHT + HEAD_TOP
+    return (height - fixed) / (standing_height(joints) - fixed)
+
+
+def _origins(snip: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor,
+             views: WindowViews) -> tuple[torch.Tensor, torch.Tensor]:
+    """``(R (N, ..., 3, 3), t (N, ..., 3))``: the world -> view rotation of every snippet
+    ``(N, ..., L, J, 3)`` and the view-frame position of its canonical origin: its centroid at
+    depth ``f / s`` on the ray of ``v / s`` (:mod:`~motionprior.camera.pinhole`)."""
     extra = snip.dim() - 4                      # hypothesis dimensions after N
     tilt = views.tilt.reshape(views.tilt.shape[0], *([1] * extra), 3, 3)
     R = world_to_camera(theta, tilt=tilt)                                  # (N, ..., 3, 3)
-    cam = torch.einsum("...ik,...ljk->...lji", R, snip)
-    origin = torch.cat([offset / scale[..., None], (views.focal / scale)[..., None]], -1)   # (N, ..., 3)
-    cam = cam + origin[..., None, None, :]
+    centroid_z = torch.einsum("...k,...ljk->...lj", R[..., 2, :], snip).mean((-1, -2))
+    t = torch.cat([offset / scale[..., None], (views.focal / scale - centroid_z)[..., None]], -1)
+    return R, t
+
+
+def window_points(snip: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor,
+                  views: WindowViews) -> torch.Tensor:
+    """Snippets ``(N, ..., L, J, 3)`` (world canonical frame) at their view cameras ``theta, scale
+    (N, ...)``, ``offset (N, ..., 2)`` -> the camera frame with absolute depth, metres: placed in
+    their views by :func:`_origins`, rotated back by ``V^T``."""
+    extra = snip.dim() - 4
+    R, t = _origins(snip, theta, scale, offset, views)
+    cam = torch.einsum("...ik,...ljk->...lji", R, snip) + t[..., None, None, :]
     V = views.rotation.reshape(views.rotation.shape[0], *([1] * extra), 3, 3)
     return torch.einsum("...ki,...ljk->...lji", V, cam)                    # V^T x
 
 
-def floor_heights(theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor, views: WindowViews,
-                  up: torch.Tensor) -> torch.Tensor:
+def floor_heights(snip: torch.Tensor, theta: torch.Tensor, scale: torch.Tensor, offset: torch.Tensor,
+                  views: WindowViews, up: torch.Tensor) -> torch.Tensor:
     """``(N,)`` metres: the lens's height above each window's ground (the snippet's ``y = 0``,
-    the prior's floor) along the world's ``up (3,)`` in camera coordinates."""
-    origin = torch.zeros(len(theta), 1, 1, 3, dtype=scale.dtype)
-    X0 = window_points(origin, theta, scale, offset, views)[:, 0, 0]        # (N, 3)
+    the prior's floor) along the world's ``up (3,)`` in camera coordinates, for the windows'
+    snippets ``(N, L, J, 3)`` at their cameras."""
+    _, t = _origins(snip, theta, scale, offset, views)
+    X0 = (views.rotation.transpose(-1, -2) @ t[..., None])[..., 0]          # the origin, camera frame
     return -(X0 @ up)
 
 
@@ -157,5 +175,5 @@ def check_camera_config(cfg: ReconstructConfig, camera: PinholeCamera) -> None:
 
 
 __all__ = ["ANKLE_HEIGHT", "HEAD_TOP", "MIN_DEPTH", "along_rays", "body_size", "camera_tilt", "check_camera_config",
-           "check_subject_height", "fitted_camera", "floor_heights", "keep_in_front", "reprojection_px",
+           "check_subject_height", "fitted_camera", "floor_heights", "height_scale", "keep_in_front", "reprojection_px",
            "standing_height", "window_points", "world_up"]

@@ -27,8 +27,8 @@ from .contact import gaussian_smooth
 from .exact import chosen_point_variance
 from .image_detail import restore_image_detail
 from .parallel import map_parts, window_parts
-from .perspective import (along_rays, body_size, camera_tilt, fitted_camera, floor_heights, keep_in_front,
-                          standing_height, window_points, world_up)
+from .perspective import (along_rays, body_size, camera_tilt, fitted_camera, floor_heights, height_scale,
+                          keep_in_front, window_points, world_up)
 from .proportions import rescale_bones
 from .result import Reconstruction
 from .solver import Hypotheses, resolve_snippets, solve_snippets
@@ -99,7 +99,7 @@ def assemble(prep: Prepared, prior, cfg: ReconstructConfig, camera: PinholeCamer
     joints, joint_var = blend(chosen, starts, T_pad, var)
     inlier, _ = blend(w_path.reshape(N, L, NUM_JOINTS), starts, T_pad)
     up = world_up(sol.pitch, sol.roll)
-    height = float((floor_heights(th, s_n, off, views, up) * k).median())
+    height = float((floor_heights(kept, th, s_n, off, views, up) * k).median())
     if prep.adapt:
         joints = rescale_bones(joints, prep.factors, prep.ref)
     joints = keep_in_front(joints)
@@ -119,13 +119,14 @@ def assemble(prep: Prepared, prior, cfg: ReconstructConfig, camera: PinholeCamer
         from .api import ground_contact
 
         joints, contacts = ground_contact(keep_in_front(joints), fps, cfg, up, along_rays=True)
+    std = joint_var[:T].sqrt()
     if subject_height is not None:  # the size the user knows: scaled about the lens, the image kept
-        g = subject_height / standing_height(joints)
-        joints, height = joints * g, height * g
+        g = height_scale(joints, subject_height)
+        joints, height, std = joints * g, height * g, std * g
     joints = keep_in_front(joints)
     obj = hyp.objective[ar, path]
     return Reconstruction(
-        joints3d=joints.float(), joint_std=joint_var[:T].sqrt().float(),
+        joints3d=joints.float(), joint_std=std.float(),
         theta=th, scale=s_n / k, translation=off, window_starts=starts, component=comp,
         responsibilities=hyp.responsibilities[ar, path], inlier_prob=inlier[:T].float(),
         snippet_log_posterior=obj, log_posterior=float(obj.sum()), contacts=contacts,

@@ -31,7 +31,7 @@ import numpy as np
 import torch
 
 from ..body_parts import NUM_PARTS, PART_INDEX, PART_JOINTS, PART_NAMES
-from ..camera import project, to_camera
+from ..camera import project, to_camera, world_to_camera
 from ..io.video import write_video  # noqa: F401  (re-exported: synth videos are written with it)
 from ..errors import MotionPriorError
 from ..motion import Motion
@@ -93,6 +93,12 @@ class SyntheticVideo:
         offset: ``(2,)`` float32 image translation ``(v_u, v_v)``, pixels.
         pitch, roll: camera tilt, radians.
         fps: frames per second.
+        focal: a pinhole render's focal length, pixels (``None``: orthographic; then
+            ``points2d`` is :func:`~motionprior.camera.project`'s, else the perspective
+            projection of ``camera_joints`` with the principal point at the image centre).
+        camera_joints: a pinhole render's ``(T, J, 3)`` camera-frame joints, metres, absolute
+            depth (``None`` for an orthographic render).
+        camera_height: a pinhole render's lens above the motion's floor (``y = 0``), metres.
     """
 
     frames: np.ndarray
@@ -108,6 +114,9 @@ class SyntheticVideo:
     pitch: float
     roll: float
     fps: float
+    focal: float | None = None
+    camera_joints: np.ndarray | None = None
+    camera_height: float | None = None
 
     @property
     def num_frames(self) -> int:
@@ -368,7 +377,7 @@ def render_video(motion: Motion, *, theta: float = 0.0, scale: float | None = No
                  offset=None, image_size: tuple[int, int] = (240, 320),
                  body_height_px: float | None = None, pitch: float = 0.0, roll: float = 0.0,
                  lighting: float = 0.0, noise: float = 0.0, blur: float = 0.0,
-                 seed: int = 0) -> SyntheticVideo:
+                 seed: int = 0, focal: float | None = None) -> SyntheticVideo:
     """Render ``motion`` as a textured figure over a textured background, with ground truth.
 
     Args:
@@ -387,6 +396,10 @@ def render_video(motion: Motion, *, theta: float = 0.0, scale: float | None = No
         noise: standard deviation of Gaussian pixel noise, grey levels.
         blur: sigma of a Gaussian blur, pixels (0: none).
         seed: seeds the background, the part textures and the noise.
+        focal: a pinhole camera's focal length, pixels (principal point at the image centre):
+            the points are projected in perspective, from the distance at which the body's
+            median standing height is ``body_height_px`` (the parts are drawn at each frame's
+            scale at the pelvis). ``None``: the orthographic render above (``scale``, ``offset``).
 
     Returns:
         A :class:`SyntheticVideo`: ``frames (T, H, W, 3)`` uint8 RGB, ``points2d (T, J, 2)``
@@ -429,6 +442,12 @@ def render_video(motion: Motion, *, theta: float = 0.0, scale: float | None = No
     height = standing_height(joints)
     if not height > 0:
         raise MotionPriorError(f"the motion has no vertical extent (standing height {height} m)")
+    if focal is not None:
+        focal = _real("focal", focal)
+        if focal <= 0 or scale is not None or offset is not None:
+            raise MotionPriorError(f"focal must be a positive number of pixels, without scale or offset; got {focal}")
+        return _render_pinhole(motion, theta, pitch, roll, focal, size, body_height_px, lighting, noise, blur, seed,
+                               height)
     if scale is None:
         scale = (0.75 * size[0] if body_height_px is None else body_height_px) / height
     th = torch.tensor(theta, dtype=torch.float32)
@@ -444,17 +463,30 @@ def render_video(motion: Motion, *, theta: float = 0.0, scale: float | None = No
     points2d = project(X, th, sc, torch.from_numpy(offset), pitch, roll).numpy().astype(np.float32)
     cam = to_camera(X, th, pitch, roll).numpy().astype(np.float64)
 
+    uv64 = points2d.astype(np.float64)
+    offset64 = offset.astype(np.float64)
+    frames, visibility, part_depth, labels_all, background = _draw_video(
+        motion, cam, uv64, height, np.full(motion.num_frames, float(scale)), np.tile(offset64, (motion.num_frames, 1)),
+        size, lighting, noise, blur, seed)
+    return SyntheticVideo(
+        frames=frames, points2d=points2d, visibility=visibility,
+        joint_depth=cam[..., 2].astype(np.float32), part_depth=part_depth, part_labels=labels_all,
+        background=background, theta=theta, scale=float(scale), offset=offset, pitch=pitch, roll=roll,
+        fps=motion.fps,
+    )
+
+
+def _draw_video(motion, cam, uv64, height, scales, offsets, size, lighting, noise, blur, seed):
+    """Draw every frame: ``cam (T, J, 3)`` camera-frame metres, ``uv64 (T, J, 2)`` pixels, per-frame
+    ``scales (T,)`` pixels per metre and ``offsets (T, 2)`` of the parts' drawing."""
     bg_rng, tex_rng, noise_rng = np.random.default_rng(seed).spawn(3)
     background = _make_background(bg_rng, size)
     textures = _make_textures(tex_rng)
-
     T = motion.num_frames
     frames = np.empty((T,) + size + (3,), np.uint8)
     labels_all = np.empty((T,) + size, np.int8)
     visibility = np.empty((T, NUM_JOINTS), bool)
     part_depth = np.empty((T, NUM_PARTS), np.float32)
-    uv64 = points2d.astype(np.float64)
-    offset64 = offset.astype(np.float64)
     gain = 1.0 + lighting * np.sin(2.0 * np.pi * np.arange(T) / (3.0 * motion.fps))
     for f in range(T):
         image = background.copy()
@@ -462,8 +494,8 @@ def render_video(motion: Motion, *, theta: float = 0.0, scale: float | None = No
         core = np.full(size, np.inf, np.float32)
         labels = labels_all[f]
         labels.fill(-1)
-        part_depth[f] = _draw_frame(image, depth, core, labels, cam[f], uv64[f], height, scale,
-                                    offset64, textures, size)
+        part_depth[f] = _draw_frame(image, depth, core, labels, cam[f], uv64[f], height, float(scales[f]),
+                                    offsets[f], textures, size)
         visibility[f] = _visibility(uv64[f], cam[f, :, 2], depth, core, labels, size)
         if lighting:
             image *= gain[f]
@@ -472,10 +504,38 @@ def render_video(motion: Motion, *, theta: float = 0.0, scale: float | None = No
         if noise > 0:
             image += noise * noise_rng.standard_normal(image.shape, dtype=np.float32)
         frames[f] = np.clip(np.rint(image), 0, 255).astype(np.uint8)
+    return frames, visibility, part_depth, labels_all, np.clip(np.rint(background), 0, 255).astype(np.uint8)
 
+
+def _render_pinhole(motion, theta, pitch, roll, focal, size, body_height_px, lighting, noise, blur, seed, height):
+    """:func:`render_video` through a pinhole camera (its ``focal`` argument)."""
+    from ..camera.pinhole import perspective_project
+
+    H, W = size
+    target = 0.75 * H if body_height_px is None else float(body_height_px)
+    X = torch.from_numpy(motion.joints).to(torch.float64)
+    rel = to_camera(X - X[:, _J["pelvis"]].mean(0), torch.tensor(theta, dtype=torch.float64), pitch, roll)
+    distance = focal * height / target
+    top = rel[..., 1].amin(1) - _HEAD_TOP * height
+    mid = 0.5 * (top + rel[..., 1].amax(1)).mean()
+    shift = torch.tensor([-float(rel[:, _J["pelvis"], 0].mean()), -float(mid), distance], dtype=torch.float64)
+    for _ in range(3):  # centre the whole clip's image horizontally (a walk's near end is larger)
+        uv = perspective_project(rel + shift, focal, (W / 2.0, H / 2.0))
+        du = 0.5 * float(uv[..., 0].amin() + uv[..., 0].amax()) - W / 2.0
+        shift[0] -= du * distance / focal
+    cam = (rel + shift).numpy()
+    R = world_to_camera(torch.tensor(theta, dtype=torch.float64), pitch, roll)
+    lens_height = float(X[:, _J["pelvis"]].mean(0)[1] - (R.T @ shift)[1])
+    center = (W / 2.0, H / 2.0)
+    uv = perspective_project(torch.from_numpy(cam), focal, center).numpy()
+    # the parts are drawn at each frame's scale at the pelvis (their width is a few pixels)
+    scales = focal / cam[:, _J["pelvis"], 2]
+    offsets = np.tile(np.array(center), (motion.num_frames, 1))
+    frames, visibility, part_depth, labels_all, background = _draw_video(
+        motion, cam, uv, height, scales, offsets, size, lighting, noise, blur, seed)
     return SyntheticVideo(
-        frames=frames, points2d=points2d, visibility=visibility,
+        frames=frames, points2d=uv.astype(np.float32), visibility=visibility,
         joint_depth=cam[..., 2].astype(np.float32), part_depth=part_depth, part_labels=labels_all,
-        background=np.clip(np.rint(background), 0, 255).astype(np.uint8),
-        theta=theta, scale=float(scale), offset=offset, pitch=pitch, roll=roll, fps=motion.fps,
-    )
+        background=background, theta=theta, scale=float(np.median(scales)), offset=np.array(center, np.float32),
+        pitch=pitch, roll=roll, fps=motion.fps, focal=float(focal), camera_joints=cam.astype(np.float32),
+        camera_height=lens_height)

@@ -6,7 +6,8 @@ import pytest
 import torch
 
 from motionprior.camera import focal_from_fov, fov_from_focal, perspective_project, rays, tilt_matrix, to_camera
-from motionprior.camera.pinhole import WindowViews, look_at, undo_perspective, view_points
+from motionprior.camera.pinhole import (WindowViews, depth_ratios, look_at, origin_depth, undo_perspective,
+                                       view_points)
 
 F64 = torch.float64
 
@@ -33,19 +34,24 @@ def test_straight_ahead_is_the_identity_view():
 
 def test_undo_perspective_makes_the_pinhole_render_orthographic():
     """For the snippet's own depths the corrected view points are exactly the orthographic
-    render at the scale f / t_z (the closed form of the E-step)."""
+    render at the scale f / Z_c, Z_c the depth of the snippet's centroid (the closed form of the
+    E-step), and the origin's depth follows from that scale."""
     g = torch.Generator().manual_seed(1)
     B, P, f = 3, 40, 1200.0
     x = 0.4 * torch.randn(B, P, 3, generator=g, dtype=F64)
     theta = torch.tensor([0.3, 2.0, -1.0], dtype=F64)
     tilt = tilt_matrix(torch.tensor([0.2, -0.1, 0.4], dtype=F64), torch.tensor([0.05, 0.0, -0.1], dtype=F64), dtype=F64)
     t = torch.tensor([[0.2, -0.1, 4.0], [-0.5, 0.3, 6.0], [0.0, 0.0, 2.5]], dtype=F64)
-    cam = to_camera(x, theta, tilt=tilt) + t[:, None]
+    rel = to_camera(x, theta, tilt=tilt)
+    cam = rel + t[:, None]
     y = f * cam[..., :2] / cam[..., 2:]                       # the view's pixels, principal point 0
-    s = f / t[:, 2]
-    v = f * t[:, :2] / t[:, 2:]
-    ortho = s[:, None, None] * to_camera(x, theta, tilt=tilt)[..., :2] + v[:, None]
+    zc = cam[..., 2].mean(-1)
+    s = f / zc
+    v = f * t[:, :2] / zc[:, None]
+    ortho = s[:, None, None] * rel[..., :2] + v[:, None]
     torch.testing.assert_close(undo_perspective(y, x, theta, s, f, tilt=tilt), ortho)
+    torch.testing.assert_close(depth_ratios(x, theta, s, f, tilt=tilt), cam[..., 2] / zc[:, None])
+    torch.testing.assert_close(origin_depth(x, theta, s, f, tilt=tilt), t[:, 2])
 
 
 def test_window_views_centre_each_window():
